@@ -71,6 +71,7 @@ __all__ = [
     "paper_design",
     "extended_design",
     "splits",
+    "validation_block",
     "DESIGNS",
     "make_design",
 ]
@@ -297,6 +298,33 @@ def splits(
     else:
         raise ConfigError(f"splits.kind: unknown {kind!r}; use 'holdout' or 'kfold'")
     return out
+
+
+def validation_block(n: int, fraction: float, *, seed: int | np.random.SeedSequence) -> tuple[np.ndarray, np.ndarray]:
+    """Split ``n`` conditions once into a search pool and a validation block.
+
+    Parameters
+    ----------
+    n : int
+        Number of conditions.
+    fraction : float
+        Share held out for validation, in [0, 1); 0 gives an empty block.  The
+        block has ``round(fraction · n)`` conditions, at least one when
+        ``fraction > 0``.
+    seed : int or SeedSequence
+        The study's validation stream (never the one of the search's splits).
+
+    Returns
+    -------
+    pool, validation : ndarray of int64
+        Sorted, disjoint row indices covering ``range(n)``.
+    """
+    n = _check_int(n, "validation_block.n", 1)
+    if not (0.0 <= float(fraction) < 1.0):
+        raise ConfigError(f"evaluation.validation_fraction: expected a fraction in [0, 1), got {fraction!r}")
+    n_val = 0 if fraction == 0 else min(max(1, int(round(float(fraction) * n))), n - 1)
+    perm = np.random.default_rng(seed).permutation(n)
+    return np.sort(perm[n_val:]).astype(np.int64), np.sort(perm[:n_val]).astype(np.int64)
 
 
 #: Registry of training designs by name (the study file's ``design.name``).

@@ -81,6 +81,7 @@ from sklearn.base import BaseEstimator, clone
 
 from .data import Signals
 from .designs import splits as make_splits
+from .designs import validation_block
 from .errors import ConfigError, DataError, PlacementWarning
 from .names import CONDITION_COLUMNS, FORCES, POSITIONS, RESPONSES
 from .sensors import SensorCatalog, SensorSet, default_catalog, measure
@@ -169,6 +170,18 @@ class EvaluatorSettings:
         BLAS/LAPACK threads while fitting (``threadpoolctl``); default 1, because the
         inner loop's matrices (~200 × 200) lose to threading overhead, most of all on
         a loaded machine or with several search workers.  None leaves BLAS alone.
+    validation_fraction : float
+        Share of the conditions held out once as the *validation block* (see
+        "Search pool and validation block" in the module docstring); 0 (the
+        default of a bare evaluator) scores on every condition and reports no
+        validated error.  A study uses 0.2.
+    validation_seed : int, optional
+        Seed of the pool/validation split and of the validation block's own sensor
+        noise; by default derived from ``seed``.
+    n_bootstrap : int
+        Resamples of the validation conditions for the interval.
+    confidence : float
+        Coverage of the validated error's bootstrap interval (0.95).
     """
 
     targets: tuple[str, ...] = ("Fx", "Fy")
@@ -186,6 +199,10 @@ class EvaluatorSettings:
     seed: int = 0
     feature_kinds: tuple[str, ...] | None = None
     blas_threads: int | None = 1
+    validation_fraction: float = 0.0
+    validation_seed: int | None = None
+    n_bootstrap: int = 2000
+    confidence: float = 0.95
 
     def __post_init__(self) -> None:
         targets = (self.targets,) if isinstance(self.targets, str) else tuple(self.targets)
@@ -216,6 +233,18 @@ class EvaluatorSettings:
             raise ConfigError(f"evaluator.mre_threshold: expected a fraction in [0, 1), got {self.mre_threshold!r}")
         if not isinstance(self.estimator, Mapping):
             raise ConfigError(f"evaluator.estimator: expected a mapping of RBFNetworkRegressor parameters, got {self.estimator!r}")
+        if not (isinstance(self.validation_fraction, (int, float)) and 0.0 <= float(self.validation_fraction) < 0.9):
+            raise ConfigError(
+                f"evaluation.validation_fraction: expected a fraction in [0, 0.9) (0.2 = a fifth held out), got {self.validation_fraction!r}"
+            )
+        if self.validation_seed is not None and (
+            isinstance(self.validation_seed, bool) or not isinstance(self.validation_seed, (int, np.integer)) or self.validation_seed < 0
+        ):
+            raise ConfigError(f"evaluator.validation_seed: expected an integer >= 0 or None, got {self.validation_seed!r}")
+        if isinstance(self.n_bootstrap, bool) or not isinstance(self.n_bootstrap, (int, np.integer)) or self.n_bootstrap < 100:
+            raise ConfigError(f"evaluation.n_bootstrap: expected an integer >= 100, got {self.n_bootstrap!r}")
+        if not (isinstance(self.confidence, (int, float)) and 0.5 <= float(self.confidence) < 1.0):
+            raise ConfigError(f"evaluation.confidence: expected a level in [0.5, 1), e.g. 0.95, got {self.confidence!r}")
         if self.blas_threads is not None and (
             isinstance(self.blas_threads, bool) or not isinstance(self.blas_threads, (int, np.integer)) or self.blas_threads < 1
         ):
@@ -369,12 +398,24 @@ class Evaluator:
             row, col = np.argwhere(bad)[0]
             raise DataError(f"Evaluator: force {s.targets[col]} is missing or not finite at condition row {row}")
         self._y = forces
-        n = len(signals)
+        self._pool, self._val = validation_block(len(signals), s.validation_fraction, seed=self._validation_seed())
+        n = self._pool.size
         if s.split == "kfold" and s.n_folds > n:
-            raise ConfigError(f"evaluator.n_folds: {s.n_folds} folds for {n} conditions; use at most {n}")
-        self._splits = make_splits(
-            n, kind=s.split, test_fraction=s.test_fraction, n_repeats=s.n_repeats, n_folds=s.n_folds, seed=s.seed
-        )
+            raise ConfigError(f"evaluation.n_folds: {s.n_folds} folds for {n} conditions in the search pool; use at most {n}")
+        if n < 2:
+            raise ConfigError(f"evaluation.validation_fraction: leaves {n} condition(s) to search on; lower it or add conditions")
+        # Splits index the search pool only: the validation block never reaches a fit.
+        self._splits = [
+            (self._pool[train], self._pool[test])
+            for train, test in make_splits(
+                n, kind=s.split, test_fraction=s.test_fraction, n_repeats=s.n_repeats, n_folds=s.n_folds, seed=s.seed
+            )
+        ]
+        self._boot = None
+        if self._val.size:
+            from .metrics import bootstrap_weights
+
+            self._boot = bootstrap_weights(self._val.size, s.n_bootstrap, np.random.SeedSequence([self._validation_seed(), 2]))
         self._estimator = self._make_estimator(estimator)
         self._scores = self._make_scores(indices)
         self._spin = signals.derived["spin_rad_s"].to_numpy(dtype=float)
@@ -382,7 +423,8 @@ class Evaluator:
         self._passages: dict[tuple[str, str, int], _Block] = {}
         self._blocks: dict[tuple[str, str, int], _Block] = {}
         self._results: dict[str, EvaluationResult] = {}
-        self._fits: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[dict[str, float], Counter]] = {}
+        self._fits: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[dict[str, float], Counter, np.ndarray]] = {}
+        self._validated: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[dict[str, float], np.ndarray, Counter]] = {}
         self._blas: Any = None
         if s.blas_threads is not None:
             from threadpoolctl import ThreadpoolController
@@ -390,6 +432,13 @@ class Evaluator:
             self._blas = ThreadpoolController()  # inspecting the loaded libraries once; limit() is then cheap
 
     # ----------------------------------------------------------------- set-up
+    def _validation_seed(self) -> int:
+        """Seed of the pool/validation split and the validation noise (its own stream)."""
+        s = self.settings
+        if s.validation_seed is not None:
+            return int(s.validation_seed)
+        return int(np.random.SeedSequence([s.seed, 1]).generate_state(1)[0])
+
     def _make_estimator(self, estimator: BaseEstimator | None) -> BaseEstimator:
         if estimator is not None:
             return clone(estimator)
@@ -438,6 +487,16 @@ class Evaluator:
         return list(self._splits)
 
     @property
+    def pool(self) -> np.ndarray:
+        """Row indices of the search pool (every split's train and test rows)."""
+        return self._pool.copy()
+
+    @property
+    def validation(self) -> np.ndarray:
+        """Row indices of the validation block (empty without one)."""
+        return self._val.copy()
+
+    @property
     def n_cached(self) -> int:
         """Number of sensor sets whose result is cached."""
         return len(self._results)
@@ -457,21 +516,28 @@ class Evaluator:
             names, values = self._extract(clean, position, response, None, counts)
         else:
             sensor = self.catalog.type_of_response(response)
-            seed = np.random.SeedSequence([self.settings.seed, POSITIONS.index(position), RESPONSES.index(response), k])
-            with warnings.catch_warnings(record=True) as record:
-                warnings.simplefilter("always")
-                reading = measure(
-                    clean[:, None, :],
-                    sensor,
-                    axes=(int(response[-1]),),
-                    spin_rad_s=self._spin,
-                    radius_m=self._radius,
-                    angle=sig.angle,
-                    rng=np.random.default_rng(seed),
-                )
-            _count_warnings(record, counts)
+            reading = np.empty(clean.shape, dtype=float)
+            # The pool and the validation block draw their noise from separate streams,
+            # so the validation readings are independent of everything the search saw.
+            for rows, stream in ((self._pool, self.settings.seed), (self._val, self._validation_seed())):
+                if not rows.size:
+                    continue
+                seed = np.random.SeedSequence([stream, POSITIONS.index(position), RESPONSES.index(response), k])
+                with warnings.catch_warnings(record=True) as record:
+                    warnings.simplefilter("always")
+                    part = measure(
+                        clean[rows, None, :],
+                        sensor,
+                        axes=(int(response[-1]),),
+                        spin_rad_s=self._spin[rows],
+                        radius_m=self._radius[rows],
+                        angle=sig.angle,
+                        rng=np.random.default_rng(seed),
+                    )
+                _count_warnings(record, counts)
+                reading[rows] = part.values[:, 0, :]
             sd = sensor.noise + sensor.noise_rel_centripetal * self._spin**2 * self._radius
-            names, values = self._extract(reading.values[:, 0, :], position, response, sd, counts)
+            names, values = self._extract(reading, position, response, sd, counts)
         values.setflags(write=False)
         block = _Block(tuple(names), values, counts)
         self._passages[key] = block
@@ -586,12 +652,12 @@ class Evaluator:
         return chosen, fallback
 
     # ------------------------------------------------------------------- fit
-    def _score(self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter) -> dict[str, float]:
-        """Metrics of target ``j`` on its columns, averaged over the splits."""
+    def _score(self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter) -> tuple[dict[str, float], np.ndarray]:
+        """Metrics of target ``j`` on its columns, averaged over the pool's splits, and the per-split MRE."""
         from .metrics import force_metrics
 
         if columns.size == 0:
-            return {m: math.nan for m in METRIC_NAMES}
+            return {m: math.nan for m in METRIC_NAMES}, np.full(len(self._splits), math.nan)
         y = self._y[:, j]
         Xc = X[:, columns]
         rows = []
@@ -604,7 +670,38 @@ class Evaluator:
                 rows.append(force_metrics(y[test], pred, reference=y[train], threshold=self.settings.mre_threshold))
         _count_warnings(record, counts)
         # A metric undefined on one split (NaN) makes the average undefined too.
-        return {m: float(np.mean([float(r[m]) for r in rows])) for m in METRIC_NAMES}
+        per_split = np.array([float(r["mre"]) for r in rows])
+        return {m: float(np.mean([float(r[m]) for r in rows])) for m in METRIC_NAMES}, per_split
+
+    def _validate_target(self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter) -> tuple[dict[str, float], np.ndarray]:
+        """Target ``j`` refit on the whole pool and scored on the validation block.
+
+        Returns the validation metrics and the per-condition relative errors (%, NaN
+        where the force is too small to count), for the bootstrap.  A feature the
+        validation curves do not show (NaN) takes its pool median, as an on-board
+        estimator must do with a reading it cannot reduce; those cells are counted
+        in ``n_imputed``.
+        """
+        from .metrics import force_metrics, relative_errors
+
+        pool, val = self._pool, self._val
+        if columns.size == 0:
+            return {m: math.nan for m in METRIC_NAMES} | {"n_imputed": 0.0}, np.full(val.size, math.nan)
+        y = self._y[:, j]
+        Xc = X[:, columns]
+        Xv = Xc[val]
+        missing = ~np.isfinite(Xv)
+        if missing.any():
+            Xv = np.where(missing, np.median(Xc[pool], axis=0)[None, :], Xv)
+        model = clone(self._estimator)
+        with warnings.catch_warnings(record=True) as record:
+            warnings.simplefilter("always")
+            model.fit(Xc[pool], y[pool])
+            pred = np.asarray(model.predict(Xv), dtype=float).reshape(-1)
+            metrics = force_metrics(y[val], pred, reference=y[pool], threshold=self.settings.mre_threshold)
+            rel = relative_errors(y[val], pred, reference=y[pool], threshold=self.settings.mre_threshold)[:, 0]
+        _count_warnings(record, counts)
+        return {m: float(metrics[m]) for m in METRIC_NAMES} | {"n_imputed": float(missing.sum())}, rel
 
     # -------------------------------------------------------------- evaluate
     def evaluate(self, sensor_set: SensorSet) -> EvaluationResult:
@@ -633,9 +730,11 @@ class Evaluator:
         X = np.hstack([b.values for b in blocks]) if blocks else np.empty((len(self.signals), 0))
         counts: Counter = sum((b.warnings for b in blocks), Counter())
         t1 = time.perf_counter()
-        finite = np.isfinite(X).all(axis=0)
+        # Usable features are judged on the search pool alone.
+        Xp = X[self._pool]
+        finite = np.isfinite(Xp).all(axis=0)
         with np.errstate(invalid="ignore"):
-            varies = np.ptp(np.where(np.isfinite(X), X, 0.0), axis=0) > 0
+            varies = np.ptp(np.where(np.isfinite(Xp), Xp, 0.0), axis=0) > 0
         usable = finite & varies
         if self.settings.feature_kinds is not None:
             kinds = set(self.settings.feature_kinds)
@@ -647,8 +746,12 @@ class Evaluator:
         t2 = time.perf_counter()
         metrics: dict[str, float] = {}
         with self._blas_limit():
-            self._fit_targets(X, tags, chosen, metrics, counts)
+            per_split = self._fit_targets(X, tags, chosen, metrics, counts)
+            if self._val.size:
+                self._validate_targets(X, tags, chosen, metrics, counts)
         metrics["mre"] = float(np.mean([metrics[f"mre_{t}"] for t in self.settings.targets]))
+        # Spread of the pool score over the splits: the search's own uncertainty.
+        metrics["mre_pool_sd"] = float(np.std(per_split.mean(axis=0), ddof=1)) if per_split.shape[1] > 1 else math.nan
         metrics["n_dropped_features"] = float((wanted & ~usable).sum())
         t3 = time.perf_counter()
         result = EvaluationResult(
@@ -677,21 +780,72 @@ class Evaluator:
         chosen: dict[str, np.ndarray],
         metrics: dict[str, float],
         counts: Counter,
-    ) -> None:
-        """Per target, the (cached) fit scores into ``metrics``; warnings into ``counts``."""
+    ) -> np.ndarray:
+        """Per target, the (cached) fit scores into ``metrics``; warnings into ``counts``.
+
+        Returns the per-split MRE, shape (n_targets, n_splits).
+        """
+        per_split = []
         for j, t in enumerate(self.settings.targets):
             # Sets that differ only in channels no target uses share the fit.
             fit_key = (t, tuple(tags[i] for i in chosen[t]))
             cached_fit = self._fits.get(fit_key)
             if cached_fit is None:
                 fit_counts: Counter = Counter()
-                cached_fit = (self._score(X, chosen[t], j, fit_counts), fit_counts)
+                scores, split_mre = self._score(X, chosen[t], j, fit_counts)
+                cached_fit = (scores, fit_counts, split_mre)
                 self._fits[fit_key] = cached_fit
-            scores, fit_counts = cached_fit
+            scores, fit_counts, split_mre = cached_fit
             counts.update(fit_counts)
             for m, v in scores.items():
                 metrics[f"{m}_{t}"] = v
             metrics[f"n_features_{t}"] = float(chosen[t].size)
+            per_split.append(split_mre)
+        return np.array(per_split)
+
+    def _validate_targets(
+        self,
+        X: np.ndarray,
+        tags: list[tuple[str, int]],
+        chosen: dict[str, np.ndarray],
+        metrics: dict[str, float],
+        counts: Counter,
+    ) -> None:
+        """Validated errors of every target and their bootstrap intervals into ``metrics``.
+
+        Keys (all %): ``mre_validation`` (mean over targets) with ``_lo``/``_hi``,
+        and per target ``mre_validation_<F>`` with ``_lo``/``_hi``; also
+        ``nrmse_validation_<F>``, ``n_excluded_validation_<F>`` and
+        ``n_imputed_validation``.  The same resamples serve every target and every
+        sensor set of the study (common random numbers).
+        """
+        from .metrics import bootstrap_mre
+
+        rels = []
+        imputed = 0.0
+        for j, t in enumerate(self.settings.targets):
+            fit_key = (t, tuple(tags[i] for i in chosen[t]))
+            hit = self._validated.get(fit_key)
+            if hit is None:
+                val_counts: Counter = Counter()
+                scores, rel = self._validate_target(X, chosen[t], j, val_counts)
+                hit = (scores, rel, val_counts)
+                self._validated[fit_key] = hit
+            scores, rel, val_counts = hit
+            counts.update(val_counts)
+            metrics[f"mre_validation_{t}"] = scores["mre"]
+            metrics[f"nrmse_validation_{t}"] = scores["nrmse"]
+            metrics[f"n_excluded_validation_{t}"] = scores["n_excluded"]
+            imputed += scores["n_imputed"]
+            rels.append(rel)
+        boot = bootstrap_mre(np.column_stack(rels), self._boot, level=self.settings.confidence)
+        for j, t in enumerate(self.settings.targets):
+            metrics[f"mre_validation_{t}_lo"] = float(boot.lo[j])
+            metrics[f"mre_validation_{t}_hi"] = float(boot.hi[j])
+        metrics["mre_validation"] = float(np.mean([metrics[f"mre_validation_{t}"] for t in self.settings.targets]))
+        metrics["mre_validation_lo"] = boot.mean_lo
+        metrics["mre_validation_hi"] = boot.mean_hi
+        metrics["n_imputed_validation"] = imputed
 
 
 def feature_indices(

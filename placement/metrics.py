@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -65,6 +66,10 @@ __all__ = [
     "r2",
     "force_metrics",
     "force_metrics_table",
+    "relative_errors",
+    "bootstrap_mre",
+    "bootstrap_weights",
+    "BootstrapMRE",
 ]
 
 #: Keys of the dictionary returned by :func:`force_metrics`, in report order.
@@ -407,3 +412,168 @@ def force_metrics_table(
         name: {key: (int(table[key][j]) if key == "n_excluded" else float(table[key][j])) for key in METRIC_NAMES}
         for j, name in enumerate(names)
     }
+
+
+# ---------------------------------------------------------------- validation intervals
+
+
+def relative_errors(
+    y_true: ArrayLike,
+    y_pred: ArrayLike,
+    *,
+    reference: ArrayLike,
+    threshold: float = 0.05,
+) -> NDArray[np.float64]:
+    """Per-sample relative errors in %, NaN where the sample is left out of the MRE.
+
+    The same cut as :func:`mre` (``|F| > threshold · max|reference|``), so that the
+    mean of the finite entries of a column is that column's MRE.
+
+    Parameters
+    ----------
+    y_true, y_pred : array_like, shape (n_samples, n_outputs) or (n_samples,)
+        True and estimated forces, in N.
+    reference : array_like
+        Forces that set the cut (the training forces), same columns.
+    threshold : float, default 0.05
+
+    Returns
+    -------
+    ndarray, shape (n_samples, n_outputs)
+        ``100 · |ŷ − y| / |y|`` (%) for counted samples, NaN for excluded ones.
+        A non-finite prediction gives ``inf`` (the sample counts and its error is
+        unbounded), so an MRE over it is not silently finite.
+    """
+    true = _as_2d("y_true", y_true)
+    pred = _as_2d("y_pred", y_pred)
+    if pred.shape != true.shape:
+        raise DataError(f"y_pred: shape {pred.shape} does not match y_true {true.shape}")
+    _check_truth("y_true", true)
+    ref = _as_2d("reference", reference)
+    if ref.shape[1] != true.shape[1]:
+        raise DataError(f"reference: {ref.shape[1]} output column(s) but y_true has {true.shape[1]}")
+    cut = _check_threshold(threshold) * np.max(np.abs(ref), axis=0)
+    kept = np.abs(true) > cut
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = 100.0 * np.abs(pred - true) / np.where(kept, np.abs(true), 1.0)
+    rel = np.where(np.isfinite(pred), rel, np.inf)
+    return np.where(kept, rel, np.nan)
+
+
+@dataclass(frozen=True)
+class BootstrapMRE:
+    """MRE on a validation block with a percentile bootstrap interval.
+
+    Attributes
+    ----------
+    mre : ndarray, shape (n_outputs,)
+        Per-output MRE in % on the whole block.
+    lo, hi : ndarray, shape (n_outputs,)
+        Per-output interval bounds in %.
+    mean_mre, mean_lo, mean_hi : float
+        The mean over outputs (the study's combined ``mre``) and its interval,
+        from the *same* resamples for every output (the outputs of one condition
+        are resampled together, so their correlation is kept).
+    level : float
+        Nominal coverage, e.g. 0.95.
+    n_boot : int
+        Number of resamples.
+    """
+
+    mre: NDArray[np.float64]
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+    mean_mre: float
+    mean_lo: float
+    mean_hi: float
+    level: float
+    n_boot: int
+
+
+def bootstrap_weights(n: int, n_boot: int, seed: int | np.random.SeedSequence) -> NDArray[np.float64]:
+    """Resample counts for a nonparametric bootstrap over ``n`` conditions.
+
+    Returns
+    -------
+    ndarray, shape (n_boot, n)
+        Row ``b`` counts how often each condition is drawn in resample ``b``
+        (each row sums to ``n``); computing statistics as weighted sums of these
+        counts makes a bootstrap of many sensor sets one matrix product each.
+    """
+    if n < 1 or n_boot < 1:
+        raise ConfigError(f"bootstrap: need at least one condition and one resample, got n={n}, n_boot={n_boot}")
+    rng = np.random.default_rng(seed)
+    return rng.multinomial(n, np.full(n, 1.0 / n), size=n_boot).astype(np.float64)
+
+
+def bootstrap_mre(
+    rel: ArrayLike,
+    weights: NDArray[np.float64],
+    *,
+    level: float = 0.95,
+) -> BootstrapMRE:
+    """Percentile bootstrap interval of the MRE from per-sample relative errors.
+
+    Parameters
+    ----------
+    rel : array_like, shape (n_samples, n_outputs)
+        :func:`relative_errors` (%, NaN for samples left out of the MRE).
+    weights : ndarray, shape (n_boot, n_samples)
+        :func:`bootstrap_weights`; the same weights for every sensor set of a
+        study make their intervals comparable (common random numbers).
+    level : float
+        Coverage of the two-sided interval, in (0, 1).
+
+    Returns
+    -------
+    BootstrapMRE
+        NaN bounds where an output has no counted sample (or a resample has none
+        and more than ``1 − level`` of resamples are so affected).
+
+    Notes
+    -----
+    The statistic of resample ``b`` is ``Σ_i w_bi r_i / Σ_i w_bi k_i`` over the
+    counted samples ``k_i`` (a ratio estimator, as the MRE itself excludes small
+    forces); resamples that happen to draw no counted sample are dropped.  The
+    percentile interval of the mean of a skewed positive quantity (relative
+    errors) undercovers slightly at small ``n``; ``tests/test_metrics.py``
+    simulates its coverage on a known case.
+    """
+    r = np.asarray(rel, dtype=np.float64)
+    if r.ndim == 1:
+        r = r[:, None]
+    if weights.ndim != 2 or weights.shape[1] != r.shape[0]:
+        raise DataError(f"bootstrap_mre: weights of shape {weights.shape} for {r.shape[0]} samples")
+    if not 0.0 < level < 1.0:
+        raise ConfigError(f"bootstrap_mre.level: expected a number in (0, 1), got {level!r}")
+    kept = ~np.isnan(r)  # inf (a non-finite prediction) counts, with an unbounded error
+    vals = np.where(kept, r, 0.0)
+    n_kept = kept.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        point = np.where(n_kept > 0, vals.sum(axis=0) / np.maximum(n_kept, 1), np.nan)
+        num = weights @ vals  # (B, outputs)
+        den = weights @ kept.astype(np.float64)
+        boot = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.nan)
+    alpha = 0.5 * (1.0 - level)
+
+    def interval(samples: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns stay NaN
+            lo = np.nanquantile(samples, alpha, axis=0)
+            hi = np.nanquantile(samples, 1.0 - alpha, axis=0)
+        lost = np.isnan(samples).mean(axis=0) > alpha
+        return np.where(lost, np.nan, lo), np.where(lost, np.nan, hi)
+
+    lo, hi = interval(boot)
+    mean_boot = boot.mean(axis=1, keepdims=True)
+    mlo, mhi = interval(mean_boot)
+    return BootstrapMRE(
+        mre=point,
+        lo=lo,
+        hi=hi,
+        mean_mre=float(np.mean(point)),
+        mean_lo=float(mlo[0]),
+        mean_hi=float(mhi[0]),
+        level=float(level),
+        n_boot=int(weights.shape[0]),
+    )
