@@ -289,14 +289,34 @@ class SpaceConfig(_Model):
 
 
 class EvaluationConfig(_Model):
-    """How one sensor set is scored (passed to ``placement.evaluate.EvaluatorSettings``)."""
+    """How one sensor set is scored (passed to ``placement.evaluate.EvaluatorSettings``).
 
-    split: Literal["holdout", "kfold"] = "holdout"
+    ``validation_fraction`` of the conditions is held out once (from the study
+    seed) as the validation block; ``split``/``n_folds``/``n_repeats`` describe how
+    the search scores a set inside the remaining pool.
+    """
+
+    split: Literal["holdout", "kfold"] = "kfold"
     test_fraction: float = Field(0.2, gt=0.0, lt=1.0)
     n_repeats: int = Field(1, ge=1)
     n_folds: int = Field(5, ge=2)
     mre_threshold: float = Field(0.05, ge=0.0, lt=1.0)
     noise: bool = True
+    validation_fraction: float = Field(0.2, ge=0.0, lt=0.9)
+    n_bootstrap: int = Field(2000, ge=100, le=100_000)
+    confidence: float = Field(0.95, ge=0.5, lt=1.0)
+
+
+class FeaturesConfig(_Model):
+    """How characteristic values are cut from the measured curves (``placement.features``).
+
+    ``windows: estimated`` (default) takes the contact length from each channel's
+    own curve, ``rated`` uses the rated geometry for every condition, and
+    ``oracle`` the simulator's true contact length, which no car knows: an
+    explicitly labelled upper bound, never a verdict.
+    """
+
+    windows: Literal["estimated", "rated", "oracle"] = "estimated"
 
 
 # --------------------------------------------------------------------------- search
@@ -339,6 +359,7 @@ class StudyConfig(_Model):
     space: SpaceConfig = SpaceConfig()
     estimator: dict[str, Any] = Field(default_factory=dict)
     evaluation: EvaluationConfig = EvaluationConfig()
+    features: FeaturesConfig = FeaturesConfig()
     search: SearchConfig = SearchConfig()
     baselines: dict[str, dict[str, Any]] = Field(default_factory=lambda: {k: {p: list(r) for p, r in v.items()} for k, v in PAPER_BASELINES.items()})
     report: ReportConfig = ReportConfig()

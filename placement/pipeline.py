@@ -10,6 +10,7 @@ trial by trial, is the exception by design: it is what a resumed run continues).
 
 from __future__ import annotations
 
+import inspect
 import os
 import shutil
 import tempfile
@@ -94,9 +95,16 @@ def load_data(config: StudyConfig) -> tuple[Any, str]:
 
         signals = load_dataset(config.data.path)  # type: ignore[arg-type]
         return signals, f"dataset {Path(str(config.data.path)).name}, {len(signals)} conditions"
-    from .designs import make_design
+    from .designs import DESIGNS, make_design
+    from .seeds import study_seeds
 
-    conditions = make_design(config.data.design.name, **config.data.design.options)
+    options = dict(config.data.design.options)
+    # A sampled design (one whose own default seed is a number) draws from the
+    # study's design stream unless the study file fixes its seed.
+    default_seed = inspect.signature(DESIGNS[config.data.design.name]).parameters.get("seed")
+    if default_seed is not None and isinstance(default_seed.default, int) and "seed" not in options:
+        options["seed"] = study_seeds(config.seed)["design"]
+    conditions = make_design(config.data.design.name, **options)
     signals = _model().simulate(conditions, n_samples=config.data.n_samples)
     return signals, f"embedded tire model, design '{config.data.design.name}' with {len(signals)} conditions"
 
@@ -104,9 +112,11 @@ def load_data(config: StudyConfig) -> tuple[Any, str]:
 def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | None) -> Any:
     """The inner loop for this study (``placement.evaluate.Evaluator``)."""
     from .evaluate import Evaluator, EvaluatorSettings
+    from .seeds import study_seeds
 
     s = config.sensitivity
     e = config.evaluation
+    seeds = study_seeds(config.seed)
     settings = EvaluatorSettings(
         targets=tuple(config.targets),
         driving_inputs={k: tuple(v) for k, v in s.driving_inputs.items()},
@@ -120,7 +130,11 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
         n_folds=e.n_folds,
         mre_threshold=e.mre_threshold,
         noise=e.noise,
-        seed=int(np.random.SeedSequence(config.seed).generate_state(2)[1]),
+        seed=seeds["evaluation"],
+        validation_fraction=e.validation_fraction,
+        validation_seed=seeds["validation"],
+        n_bootstrap=e.n_bootstrap,
+        confidence=e.confidence,
     )
     return Evaluator(signals, config.catalog(), settings, indices=indices)
 

@@ -67,6 +67,12 @@ def trial_row(attrs: Mapping[str, Any], *, targets: Sequence[str]) -> dict[str, 
     for m in METRIC_ORDER:
         for f in targets:
             row[f"{m}_{f}"] = _f(metrics.get(f"{m}_{f}"))
+    row["mre_pool_sd"] = _f(metrics.get("mre_pool_sd"))
+    for suffix in ("", "_lo", "_hi"):
+        row[f"mre_validation{suffix}"] = _f(metrics.get(f"mre_validation{suffix}"))
+    for f in targets:
+        for suffix in ("", "_lo", "_hi"):
+            row[f"mre_validation_{f}{suffix}"] = _f(metrics.get(f"mre_validation_{f}{suffix}"))
     row["feasible"] = bool(attrs.get("feasible", False))
     row["config_key"] = key
     row["description"] = attrs.get("description", "")
