@@ -129,6 +129,8 @@ def random_sets(n: int, rng: np.random.Generator) -> list[SensorSet]:
 
 
 OLD_DEFAULT = "old default: newrb spread 0.85"
+HONEST_5 = "study: new default, 20 % validation block, 5-fold pool"
+HONEST_3 = "new default, 20 % validation block, 3-fold pool"
 NEW_DEFAULT = "new default: exact, spread 16 x median, ridge auto"
 NINE = tuple(float(f) for f in 2.0 ** (np.arange(2, 11) / 2))
 SPEED_CONFIGS: dict[str, dict] = {
@@ -161,6 +163,7 @@ def _forget(ev: Evaluator) -> None:
     """Drop cached results and fits (keep the channel features) so a pass can be timed again."""
     ev._results.clear()
     ev._fits.clear()
+    ev._validated.clear()
 
 
 def speed(signals, indices, n_sets: int, n_cold: int, repeats: int) -> list[tuple[str, str, int, float, float]]:
@@ -174,6 +177,10 @@ def speed(signals, indices, n_sets: int, n_cold: int, repeats: int) -> list[tupl
     }
     configs.update({k + ", 1 BLAS thread": (EvaluatorSettings(estimator=v), None) for k, v in SPEED_CONFIGS.items()})
     configs[NEW_DEFAULT + ", BLAS not limited"] = (EvaluatorSettings(blas_threads=None), None)
+    # The honest evaluation the study runs: a validation block held out, the pool
+    # scored by k-fold, every new set also refit on the pool and validated.
+    configs[HONEST_5] = (EvaluatorSettings(validation_fraction=0.2, split="kfold", n_folds=5), None)
+    configs[HONEST_3] = (EvaluatorSettings(validation_fraction=0.2, split="kfold", n_folds=3), None)
     configs["overhead only (mean predictor)"] = (EvaluatorSettings(), MeanRegressor())
     rows = []
     features = None
@@ -184,7 +191,10 @@ def speed(signals, indices, n_sets: int, n_cold: int, repeats: int) -> list[tupl
                 Evaluator(signals, catalog, settings, indices=indices, estimator=est).evaluate(ss)
             rows.append((name, "cold (fresh evaluator)", n_cold, time.perf_counter() - t0, math.nan))
         ev = Evaluator(signals, catalog, settings, indices=indices, estimator=est)
-        if features is None:
+        if settings.validation_fraction > 0:  # the validation block's noise is its own: extract anew
+            for ss in warm_sets:
+                ev.feature_table(ss)
+        elif features is None:
             for ss in warm_sets:  # channel features cached, as in a long study
                 ev.feature_table(ss)
             features = (ev._passages, ev._blocks)

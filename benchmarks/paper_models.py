@@ -17,10 +17,15 @@ paper's ``newrb`` literally, goal 1e-5 on the raw targets as MATLAB has no outpu
 scaling; ``auto``: chosen by leave-one-out from a grid); and ``clean`` curves (as
 from FE) or ``measured`` ones (the sensors' noise, range and rate).
 
-MRE is averaged over ``--repeats`` random 80/20 splits (the paper reports one
-split); samples whose true force is below 5 % of the largest training force are
-left out of the MRE (in the paper design half the samples have exactly zero
-longitudinal or lateral force).
+Every number is *validated*: 20 % of the conditions are held out once (the
+evaluator's validation block, its own noise stream), each network is trained on
+the other 80 % (the paper's split sizes) and scored once on the held-out block,
+with a 95 % bootstrap interval over its conditions; the search's own score (5-fold
+cross-validation inside the 80 %) is printed beside it in the long table.  Samples
+whose true force is below 5 % of the largest training force are left out of the
+MRE (in the paper design half the samples have exactly zero longitudinal or
+lateral force).  ``--oracle`` adds, once, the study-default variant with windows
+cut at the simulator's true contact length (what that leak was worth).
 """
 
 from __future__ import annotations
@@ -51,18 +56,18 @@ from placement.tire import TireModel
 PAPER_GSA_INPUTS = {"slip_ratio": Uniform(0.0, 0.10), "slip_angle_deg": Uniform(0.0, 8.0)}
 
 
-def variants(repeats: int) -> list[tuple[str, str, EvaluatorSettings]]:
+def variants(repeats: int, *, oracle: bool = False) -> list[tuple[str, str, EvaluatorSettings]]:
     """(label, design name, settings) of every group of rows of the table."""
     # The paper's newrb: spread 0.85, goal 1e-5 on the raw targets (MATLAB has no output scaling).
     lit = {"method": "newrb", "spread": 0.85, "goal": 1e-5, "scale_targets": False}
     auto = {"method": "newrb", "spread": "auto", "goal": 1e-5}
-    common = {"n_repeats": repeats, "seed": 0}
+    common = {"n_repeats": repeats, "seed": 0, "validation_fraction": 0.2, "split": "kfold", "n_folds": 5}
     paper_values = {"feature_kinds": PAPER_FEATURE_KINDS}
 
     def s(**kw) -> EvaluatorSettings:
         return EvaluatorSettings(**common, **kw)
 
-    return [
+    out = [
         ("paper design, paper features, none, spread 0.85, clean", "paper", s(selection="none", estimator=lit, noise=False, **paper_values)),
         ("paper design, paper features, none, spread auto, clean", "paper", s(selection="none", estimator=auto, noise=False, **paper_values)),
         ("paper design, all features, none, spread 0.85, clean", "paper", s(selection="none", estimator=lit, noise=False)),
@@ -78,22 +83,35 @@ def variants(repeats: int) -> list[tuple[str, str, EvaluatorSettings]]:
         ("extended design, all features, none, study default, measured", "extended", s(selection="none", estimator={}, noise=True)),
         ("extended design, all features, mdrm, study default, measured", "extended", s(selection="mdrm", estimator={}, noise=True)),
     ]
+    if oracle:
+        out.append(
+            (
+                "ORACLE: extended design, all features, mdrm, study default, measured, true contact length",
+                "extended",
+                s(selection="mdrm", estimator={}, noise=True, windows="oracle"),
+            )
+        )
+    return out
 
 
-def run(*, repeats: int = 10, n_samples: int = 512, extended_n: int = 200) -> pd.DataFrame:
+def run(*, repeats: int = 1, n_samples: int = 512, extended_n: int = 200, oracle: bool = False) -> pd.DataFrame:
     """One row per (variant, model): paper and our MRE in per cent, feature counts, warnings."""
     model = TireModel()
     catalog = default_catalog()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PlacementWarning)  # counted by the evaluator; undefined indices are NaN
-        indices = feature_indices(model, PAPER_GSA_INPUTS, n_nodes=5, n_samples=n_samples)
+        indices = {
+            w: feature_indices(model, PAPER_GSA_INPUTS, n_nodes=5, n_samples=n_samples, **({"windows": w} if w != "default" else {}))
+            for w in (("default", "oracle") if oracle else ("default",))
+        }
     data = {
         "paper": model.simulate(paper_design(100), n_samples=n_samples),
         "extended": model.simulate(extended_design(extended_n, seed=0), n_samples=n_samples),
     }
     rows = []
-    for label, design, settings in variants(repeats):
-        ev = Evaluator(data[design], catalog, settings, indices=indices)
+    for label, design, settings in variants(repeats, oracle=oracle):
+        w = "oracle" if getattr(settings, "windows", None) == "oracle" else "default"
+        ev = Evaluator(data[design], catalog, settings, indices=indices[w])
         for name, sensor_set in PAPER_MODELS.items():
             t0 = time.perf_counter()
             r = ev.evaluate(sensor_set)
@@ -103,8 +121,14 @@ def run(*, repeats: int = 10, n_samples: int = 512, extended_n: int = 200) -> pd
                     "model": name,
                     "paper_Fx_pct": PAPER_TABLE5_MRE_PCT[name]["Fx"],
                     "paper_Fy_pct": PAPER_TABLE5_MRE_PCT[name]["Fy"],
-                    "ours_Fx_pct": r.metrics["mre_Fx"],
-                    "ours_Fy_pct": r.metrics["mre_Fy"],
+                    "ours_Fx_pct": r.metrics["mre_validation_Fx"],
+                    "ours_Fy_pct": r.metrics["mre_validation_Fy"],
+                    "ours_Fx_lo": r.metrics["mre_validation_Fx_lo"],
+                    "ours_Fx_hi": r.metrics["mre_validation_Fx_hi"],
+                    "ours_Fy_lo": r.metrics["mre_validation_Fy_lo"],
+                    "ours_Fy_hi": r.metrics["mre_validation_Fy_hi"],
+                    "pool_Fx_pct": r.metrics["mre_Fx"],
+                    "pool_Fy_pct": r.metrics["mre_Fy"],
                     "n_features_Fx": int(r.metrics["n_features_Fx"]),
                     "n_features_Fy": int(r.metrics["n_features_Fy"]),
                     "fallback": ",".join(t for t, f in r.fallback.items() if f) or "-",
@@ -140,33 +164,39 @@ def to_compact_markdown(table: pd.DataFrame) -> str:
     lines.append(f"| **paper, Table 5** (FE data, one split) | {paper} |")
     for variant, group in table.groupby("variant", sort=False):
         g = group.set_index("model")
-        cells = " | ".join(f"{g.loc[m, 'ours_Fx_pct']:.2f} / {g.loc[m, 'ours_Fy_pct']:.2f}" for m in models)
+        cells = " | ".join(f"{_ci(g.loc[m], 'Fx')} / {_ci(g.loc[m], 'Fy')}" for m in models)
         lines.append(f"| {variant} | {cells} |")
     return "\n".join(lines)
 
 
+def _ci(row: pd.Series, force: str) -> str:
+    """``1.23 (0.90–1.61)``: validated MRE and its 95 % interval."""
+    return f"{row[f'ours_{force}_pct']:.2f} ({row[f'ours_{force}_lo']:.2f}–{row[f'ours_{force}_hi']:.2f})"
+
+
 def to_markdown(table: pd.DataFrame) -> str:
-    """The README table: paper beside ours."""
+    """The long table: paper beside ours, validated with interval, and the search's own score."""
     lines = [
-        "| variant | model | paper Fx % | ours Fx % | paper Fy % | ours Fy % | features Fx/Fy | fallback |",
-        "|---|---|---:|---:|---:|---:|---:|---|",
+        "| variant | model | paper Fx % | validated Fx % (95 % CI) | pool Fx % | paper Fy % | validated Fy % (95 % CI) | pool Fy % | features Fx/Fy | fallback |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
-    for r in table.itertuples():
+    for _, r in table.iterrows():
         lines.append(
-            f"| {r.variant} | {r.model} | {r.paper_Fx_pct:.2f} | {r.ours_Fx_pct:.2f} | {r.paper_Fy_pct:.2f} | "
-            f"{r.ours_Fy_pct:.2f} | {r.n_features_Fx}/{r.n_features_Fy} | {r.fallback} |"
+            f"| {r.variant} | {r.model} | {r.paper_Fx_pct:.2f} | {_ci(r, 'Fx')} | {r.pool_Fx_pct:.2f} | {r.paper_Fy_pct:.2f} | "
+            f"{_ci(r, 'Fy')} | {r.pool_Fy_pct:.2f} | {r.n_features_Fx}/{r.n_features_Fy} | {r.fallback} |"
         )
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=10, help="random 80/20 splits averaged (default 10)")
+    parser.add_argument("--repeats", type=int, default=1, help="repeats of the pool's 5-fold split (default 1)")
+    parser.add_argument("--oracle", action="store_true", help="add the oracle-windows variant once, for comparison")
     parser.add_argument("--samples", type=int, default=512, help="samples per revolution (default 512)")
     parser.add_argument("--extended-n", type=int, default=200, help="size of the extended design (default 200)")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
-    table = run(repeats=args.repeats, n_samples=args.samples, extended_n=args.extended_n)
+    table = run(repeats=args.repeats, n_samples=args.samples, extended_n=args.extended_n, oracle=args.oracle)
     print(to_compact_markdown(table))
     print()
     print(to_markdown(table))
@@ -176,7 +206,11 @@ def main(argv: list[str] | None = None) -> int:
     print("|---|---|---|---|")
     for r in order.itertuples(index=False):
         print(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} |")
-    print(f"\n(mean over {args.repeats} random 80/20 splits; {args.samples} samples/rev; {time.perf_counter() - t0:.1f} s)")
+    print(
+        f"\n(validated: trained on 80 % of the conditions, scored on a 20 % block held out once, 95 % bootstrap "
+        f"interval over its conditions; pool = the search's own 5-fold score; {args.samples} samples/rev; "
+        f"{time.perf_counter() - t0:.1f} s)"
+    )
     return 0
 
 

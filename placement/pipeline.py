@@ -154,6 +154,16 @@ def _paper_reference(baselines: Mapping[str, SensorSet]) -> dict[str, dict[str, 
     return out
 
 
+def _pool_scheme(config: StudyConfig) -> str:
+    """How the search scores a set inside the pool, in words."""
+    e = config.evaluation
+    if e.split == "kfold":
+        text = f"{e.n_folds}-fold cross-validation"
+    else:
+        text = f"{round(100 * e.test_fraction)} % hold-out"
+    return text + (f", {e.n_repeats} repeats" if e.n_repeats > 1 else "")
+
+
 def _masked_dump(config: StudyConfig) -> dict[str, Any]:
     """The config as written to the report, with a storage password masked."""
     dump = config.model_dump(mode="json")
@@ -358,6 +368,14 @@ def run_study(
             "sensitivity_undefined": int(getattr(smap.result, "n_undefined", 0)) + int(indices.isna().to_numpy().sum() if indices is not None else 0),
             "sensitivity_warnings": n_sens_warnings,
             "storage": storage_url,
+            "validation": {
+                "n_pool": int(evaluator.pool.size),
+                "n_validation": int(evaluator.validation.size),
+                "scheme": _pool_scheme(config),
+                "n_bootstrap": int(config.evaluation.n_bootstrap),
+                "confidence": float(config.evaluation.confidence),
+            },
+            "windows": config.features.windows,
         }
         text = summary_markdown(
             name=config.name,

@@ -31,7 +31,7 @@ sensitivity:
     Fy: [slip_angle_deg, load_N, friction]
 # estimator: the study default (placement.estimator.STUDY_DEFAULT): an exact RBF network,
 # centres at every training sample, ridge chosen by leave-one-out error.
-evaluation: {split: holdout, test_fraction: 0.2, n_repeats: 1}
+evaluation: {validation_fraction: 0.2, split: kfold, n_folds: 5}
 space:
   max_count: 2
 search:

@@ -24,7 +24,7 @@ sensitivity:
   threshold: 0.6
   driving_inputs: {Fx: [slip_ratio], Fy: [slip_angle_deg]}
 estimator: {method: newrb, spread: auto, goal: 1.0e-5}
-evaluation: {split: holdout, test_fraction: 0.2, n_repeats: 1}
+evaluation: {validation_fraction: 0.2, split: kfold, n_folds: 5}
 space:
   max_count: 1
 search:
