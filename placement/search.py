@@ -78,6 +78,8 @@ ATTR_FEASIBLE = "feasible"
 ATTR_DUPLICATE = "duplicate_of"
 ATTR_RESULT = "result"
 ATTR_REASON = "reason"
+#: Top-level user attributes copied from the evaluation for optuna-dashboard.
+VALIDATION_ATTRS = ("mre_pool_sd", "mre_validation", "mre_validation_lo", "mre_validation_hi")
 
 
 # ----------------------------------------------------------------------- the space
@@ -302,6 +304,9 @@ class Objective:
             {
                 ATTR_COST: float(result.cost),
                 "mre": _clean(metrics.get("mre")),
+                # Beside the search's own score, for the dashboard: the validated error of the
+                # same set (never an objective or a constraint: the search does not see it).
+                **{k: _clean(metrics[k]) for k in VALIDATION_ATTRS if k in metrics},
                 ATTR_FEASIBLE: bool(ok and all(c <= 0 for c in constraints.values())),
                 ATTR_RESULT: _clean(
                     {

@@ -1,0 +1,116 @@
+"""How the search should score a set inside its pool: the validated error against the search's spread.
+
+Usage::
+
+    python benchmarks/bench_validation.py [--study studies/default.yaml] [--trials 600]
+                                          [--schemes holdout kfold3 kfold5 kfold5x2]
+
+For each pool scheme the study runs as shipped (same seed, so the same design,
+the same validation block and the same validation noise; in-memory storage, no
+figures) and the Pareto front chosen on the search's own score (``mre``, the
+pool score) is compared with the validated error of the same sets
+(``mre_validation``: refit on the whole pool, scored on the 20 % block the search
+never saw):
+
+* ``inside ±2 sd``: share of front sets whose validated error lies within two
+  spreads of the pool score (``mre ± 2 · mre_pool_sd``, the spread over the
+  pool's splits); a single hold-out split has no spread, so nothing can lie
+  inside it;
+* ``val − pool``: mean and largest difference over the front, in points: how
+  much a front number read off the search moves when validated (the front is
+  chosen as the minimum of noisy scores, so the pool score is optimistic there);
+* ``Spearman``: rank agreement of pool score and validated error over every
+  evaluated set (does the search order sets as the validation does?);
+* ``search s``: wall time of the search (the price of the scheme).
+
+The default scheme is the cheapest that keeps the front inside its spread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+import warnings
+
+import numpy as np
+import pandas as pd
+from scipy.stats import spearmanr
+
+from placement.config import load_config
+from placement.errors import PlacementWarning
+from placement.pipeline import run_study
+
+SCHEMES: dict[str, dict] = {
+    "holdout": {"split": "holdout", "test_fraction": 0.2, "n_repeats": 1},
+    "holdout3": {"split": "holdout", "test_fraction": 0.2, "n_repeats": 3},
+    "kfold3": {"split": "kfold", "n_folds": 3, "n_repeats": 1},
+    "kfold5": {"split": "kfold", "n_folds": 5, "n_repeats": 1},
+    "kfold5x2": {"split": "kfold", "n_folds": 5, "n_repeats": 2},
+}
+
+
+def run_scheme(study: str, scheme: str, trials: int) -> dict:
+    """One study run with the pool scheme ``scheme``; the front's pool and validated errors."""
+    config = load_config(study)
+    with tempfile.TemporaryDirectory() as out:
+        config = config.model_copy(
+            update={
+                "evaluation": config.evaluation.model_copy(update=SCHEMES[scheme]),
+                "search": config.search.model_copy(update={"storage": "memory", "n_trials": trials}),
+                "report": config.report.model_copy(update={"out": out, "figures": False}),
+            }
+        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PlacementWarning)
+            result = run_study(config, progress=False)
+    front = result.pareto
+    trials_frame = result.trials
+    evaluated = trials_frame[trials_frame["duplicate_of"].isna() & np.isfinite(trials_frame["mre"].to_numpy(float))]
+    pool = front["mre"].to_numpy(float)
+    sd = front["mre_pool_sd"].to_numpy(float)
+    val = front["mre_validation"].to_numpy(float)
+    inside = np.abs(val - pool) <= 2.0 * np.nan_to_num(sd, nan=0.0)
+    rho = spearmanr(evaluated["mre"], evaluated["mre_validation"], nan_policy="omit").statistic
+    return {
+        "scheme": scheme,
+        "front": len(front),
+        "inside": float(np.mean(inside)),
+        "diff_mean": float(np.mean(val - pool)),
+        "diff_max": float(np.max(np.abs(val - pool))),
+        "rel_sd": float(np.nanmedian(sd / pool)) if np.isfinite(sd).any() else float("nan"),
+        "spearman": float(rho),
+        "search_s": float(result.timings.get("search", float("nan"))),
+        "table": front[["cost", "mre", "mre_pool_sd", "mre_validation", "mre_validation_lo", "mre_validation_hi"]],
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--study", default="studies/default.yaml")
+    parser.add_argument("--trials", type=int, default=600)
+    parser.add_argument("--schemes", nargs="+", default=["holdout", "kfold3", "kfold5", "kfold5x2"], choices=list(SCHEMES))
+    parser.add_argument("--fronts", action="store_true", help="also print each scheme's front")
+    args = parser.parse_args(argv)
+    t0 = time.perf_counter()
+    rows = [run_scheme(args.study, s, args.trials) for s in args.schemes]
+    base = rows[0]["search_s"]
+    print(f"# {args.study}, {args.trials} trials per scheme; front chosen on the pool score, then validated\n")
+    print("| pool scheme | front sets | validated inside ±2 sd | mean val − pool (pts) | largest abs (pts) | median sd / pool | Spearman pool vs validated | search s | time ratio |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in rows:
+        print(
+            f"| {r['scheme']} | {r['front']} | {100 * r['inside']:.0f} % | {r['diff_mean']:+.2f} | {r['diff_max']:.2f} | "
+            f"{r['rel_sd']:.2f} | {r['spearman']:.3f} | {r['search_s']:.1f} | {r['search_s'] / base:.2f} |"
+        )
+    if args.fronts:
+        for r in rows:
+            print(f"\n## {r['scheme']}\n")
+            print(r["table"].round(3).to_string(index=False))
+    print(f"\n({time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
