@@ -155,13 +155,13 @@ def test_front_text_and_summary_mention_the_essentials() -> None:
         timings={"search": 1.0, "total": 2.0},
         dashboard="optuna-dashboard sqlite:////x/study.db",
     )
-    assert "## Best configuration per budget" in md and "| ≤" not in md
-    assert "beaten by 125 € / 0.05 %" in md
+    assert "## Best set per budget (pool score)" in md and "| ≤" not in md
+    assert "beaten by P2 (125 €, 0.05 %)" in md
     assert "Table 5" in md and "Fx 9.59 %" in md
-    assert "1 repeated a configuration" in md and "1 trials have an undefined error" in md
+    assert "1 repeated a set already evaluated" in md and "1 trials had no usable feature" in md
     assert "optuna-dashboard sqlite:////x/study.db" in md
-    assert "Sensitivity indices left undefined (NaN) by MDRM: 4" in md
-    assert len(md.splitlines()) < 80  # one screen, give or take
+    assert "**Undefined sensitivity indices**: 4 MDRM indices" in md
+    assert len(md.splitlines()) < 100  # a few screens at most
 
 
 def test_figures_are_written(tmp_path: Path) -> None:

@@ -1,9 +1,42 @@
-"""``summary.md``: one screen a manager can read in a minute, and the terminal table.
+"""``summary.md``: a report a manager reads without a guide, and the terminal table.
 
-Sections: the answer (best configuration per budget band), where the named
-baselines (the paper's models) stand, what the next euro buys along the front,
-what went wrong (undefined errors, fallbacks, warnings), runtime, and how to open
-the study in optuna-dashboard.
+Sections, in reading order:
+
+1. the title (``ORACLE`` first when the features were cut with the simulator's
+   true contact length), where the numbers come from (which data, how they were
+   validated) and the notation;
+2. the front sets with short names ``P1, P2, …`` (cost order) and their
+   validated errors with 95 % intervals;
+3. the best set per budget, and where two candidates' intervals overlap, the
+   cheaper one recommended;
+4. where the named baselines (the paper's models) stand;
+5. what the next euro buys;
+6. diagnostics: every warning count, said in words with whether it matters;
+7. runtime, files, dashboard.
+
+Every error shown is the *validated* MRE when the tables carry it
+(``mre_validation``, see :mod:`placement.report.tables`); otherwise the pool
+score, labelled as the search's own score.
+
+The ``facts`` mapping
+    ``data`` (str)
+        One line on the data source, e.g. ``"embedded tire model, design 'paper'
+        with 100 conditions"`` or ``"dataset rig.npz, 240 conditions"``.
+    ``data_source`` ({"model", "dataset"}, optional)
+        Where the signals came from; inferred from ``data`` when missing.
+    ``validation`` (mapping or None, optional)
+        ``{"n_pool": int, "n_validation": int, "scheme": str, "n_bootstrap": int}``:
+        conditions in the search pool and in the validation block, the pool
+        scoring scheme in words (e.g. ``"5-fold, repeated 2×"``), bootstrap
+        resamples of the interval.  None or missing: validation was off.
+    ``windows`` ({"estimated", "rated", "oracle"}, optional)
+        How the sub-area windows were cut: from the set's own curves, from the
+        tire's rated contact length, or from the simulator's true contact length
+        (``oracle``: labelled prominently).
+    ``sampler`` (str), ``n_new`` (int), ``budget`` (float or None), ``max_mre``
+    (float or None, per cent), ``sensitivity_undefined`` (int: NaN MDRM indices),
+    ``sensitivity_warnings`` (int), ``threshold`` (float, the selection's MDRM
+    threshold), ``storage`` (str, masked URL).
 """
 
 from __future__ import annotations
@@ -16,20 +49,100 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-__all__ = ["budget_levels", "best_per_budget", "improvement_steps", "front_text", "summary_markdown", "write_summary"]
+from .tables import VALIDATION, has_validation, short_names
+
+__all__ = [
+    "budget_levels",
+    "error_column",
+    "best_per_budget",
+    "cheaper_within_interval",
+    "improvement_steps",
+    "infeasibility_reasons",
+    "front_text",
+    "summary_markdown",
+    "write_summary",
+]
+
+# Explanation of the notation, given once at the top of the summary.
+NOTATION = (
+    "Notation: a set is written `position: sensor type [axes read] ×count`; `[LE1, LE2, LE3]` are the axes a "
+    "sensor reads (1 radial, 2 circumferential, 3 lateral; A acceleration, LE strain, U displacement), and "
+    "`×2` means two sensors at that position, spread around the circumference. MRE is the mean relative error "
+    "of the force estimate in %, lower is better."
+)
+
+
+# ------------------------------------------------------------------ formatting
+
+
+def _num(x: Any) -> float:
+    try:
+        return float("nan") if x is None or x is pd.NA else float(x)
+    except (TypeError, ValueError):
+        return float("nan")
 
 
 def _pct(x: Any) -> str:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return "–"
+    v = _num(x)
     return "–" if not math.isfinite(v) else f"{v:.2f} %"
 
 
+def _pct_ci(v: Any, lo: Any, hi: Any) -> str:
+    """``"0.27 % [0.21–0.35]"``, or without the interval where it is missing."""
+    text = _pct(v)
+    lo, hi = _num(lo), _num(hi)
+    if text != "–" and math.isfinite(lo) and math.isfinite(hi):
+        text += f" [{lo:.2f}–{hi:.2f}]"
+    return text
+
+
 def _eur(x: Any) -> str:
-    v = float(x)
+    v = _num(x)
     return "–" if not math.isfinite(v) else f"{v:,.0f} €"
+
+
+def _count(n: Any) -> str:
+    """An integer count with thousands separators (``4,572,539``)."""
+    v = _num(n)
+    return "–" if not math.isfinite(v) else f"{int(round(v)):,}"
+
+
+def _rate(total: float, n: int) -> str:
+    """A per-set rate that reads: ``1,805`` or ``0.4``."""
+    if n <= 0:
+        return "–"
+    r = total / n
+    return f"{r:,.0f}" if r >= 10 else f"{r:.1f}"
+
+
+def _md_table(frame: pd.DataFrame) -> str:
+    if frame.empty:
+        return "_none_\n"
+    cols = list(frame.columns)
+    out = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
+    for _, r in frame.iterrows():
+        out.append("| " + " | ".join(str(r[c]).replace("|", "\\|") for c in cols) + " |")
+    return "\n".join(out) + "\n"
+
+
+# ------------------------------------------------------------------ arithmetic
+
+
+def error_column(frame: pd.DataFrame) -> str:
+    """``mre_validation`` when the table carries validated errors, else ``mre`` (the pool score)."""
+    return VALIDATION if has_validation(frame) else "mre"
+
+
+def _interval(row: Mapping[str, Any], error: str) -> tuple[float, float]:
+    return _num(row.get(f"{error}_lo")), _num(row.get(f"{error}_hi"))
+
+
+def _overlap(a: Mapping[str, Any], b: Mapping[str, Any], error: str) -> bool:
+    """True when the two rows' intervals on ``error`` share a point (False without intervals)."""
+    (alo, ahi), (blo, bhi) = _interval(a, error), _interval(b, error)
+    if not all(math.isfinite(v) for v in (alo, ahi, blo, bhi)):
+        return False
+    return alo <= bhi and blo <= ahi
 
 
 def budget_levels(costs: Sequence[float], *, max_levels: int = 8) -> list[float]:
@@ -47,22 +160,39 @@ def budget_levels(costs: Sequence[float], *, max_levels: int = 8) -> list[float]
     return levels[: max_levels]
 
 
-def best_per_budget(pareto: pd.DataFrame, levels: Sequence[float]) -> pd.DataFrame:
-    """The most accurate front configuration within each budget level.
+def _with_names(pareto: pd.DataFrame) -> pd.DataFrame:
+    front = pareto.copy()
+    front["short_name"] = short_names(pareto) if len(pareto) else []
+    return front
+
+
+def best_per_budget(pareto: pd.DataFrame, levels: Sequence[float], *, error: str | None = None) -> pd.DataFrame:
+    """The most accurate front set within each budget level.
+
+    Parameters
+    ----------
+    pareto : DataFrame
+        ``pareto.csv``.
+    levels : sequence of float
+        Budgets in euro.
+    error : str, optional
+        The error column to rank by (default :func:`error_column`: validated when present).
 
     Returns
     -------
     DataFrame
-        ``budget`` plus the front row's columns; a level whose answer equals the
-        previous level's is left out.
+        ``budget`` plus the front row's columns (with ``short_name``); a level
+        whose answer equals the previous level's is left out.
     """
+    error = error or error_column(pareto)
+    front = _with_names(pareto)
     rows = []
     last = None
     for level in levels:
-        within = pareto[(pareto["cost"] <= level) & np.isfinite(pareto["mre"].to_numpy(dtype=float))]
+        within = front[(front["cost"] <= level) & np.isfinite(pd.to_numeric(front[error], errors="coerce").to_numpy(dtype=float))]
         if within.empty:
             continue
-        best = within.sort_values(["mre", "cost"]).iloc[0]
+        best = within.sort_values([error, "cost"]).iloc[0]
         if best["config_key"] == last:
             continue
         last = best["config_key"]
@@ -70,63 +200,376 @@ def best_per_budget(pareto: pd.DataFrame, levels: Sequence[float]) -> pd.DataFra
     return pd.DataFrame(rows)
 
 
-def improvement_steps(pareto: pd.DataFrame) -> pd.DataFrame:
-    """Steps along the front where spending more lowers the combined error.
+def cheaper_within_interval(pareto: pd.DataFrame, row: Mapping[str, Any], *, error: str | None = None) -> pd.Series | None:
+    """The cheapest front set that costs less than ``row`` and whose interval overlaps ``row``'s.
+
+    Two sets whose 95 % intervals overlap cannot be told apart on the
+    validation block; the cheaper is then the recommendation.
+
+    Returns
+    -------
+    Series or None
+        The front row (with ``short_name``), or None when no cheaper set
+        overlaps (or there are no intervals).
+    """
+    error = error or error_column(pareto)
+    front = _with_names(pareto).sort_values("cost", kind="stable")
+    for _, other in front.iterrows():
+        if _num(other["cost"]) < _num(row.get("cost")) and _overlap(other, row, error):
+            return other
+    return None
+
+
+def improvement_steps(pareto: pd.DataFrame, *, error: str | None = None) -> pd.DataFrame:
+    """Steps along the front where spending more lowers the error.
+
+    Parameters
+    ----------
+    pareto : DataFrame
+    error : str, optional
+        The error column (default :func:`error_column`: validated when present).
+        The steps follow the lower envelope of that error against cost.
 
     Returns
     -------
     DataFrame
-        ``from_cost, to_cost, from_mre, to_mre, extra_cost, gain_pp, pp_per_100_eur,
-        description`` (the configuration after the step).
+        ``from_name, to_name, from_cost, to_cost, from_mre, to_mre, extra_cost,
+        gain_pp, pp_per_100_eur, within_interval`` (the two intervals overlap:
+        the step may be noise), ``description`` (the set after the step).
+        Errors and gains in per cent / percentage points.
     """
-    f = pareto[np.isfinite(pareto["mre"].to_numpy(dtype=float))].sort_values(["cost", "mre"])
+    error = error or error_column(pareto)
+    front = _with_names(pareto)
+    f = front[np.isfinite(pd.to_numeric(front[error], errors="coerce").to_numpy(dtype=float))].sort_values(["cost", error])
     hull = []
     for _, r in f.iterrows():
-        if not hull or r["mre"] < hull[-1]["mre"]:
+        if not hull or r[error] < hull[-1][error]:
             hull.append(r)
     rows = []
     for a, b in zip(hull, hull[1:]):
         extra = float(b["cost"] - a["cost"])
-        gain = float(a["mre"] - b["mre"])  # percentage points
+        gain = float(a[error] - b[error])  # percentage points
         rows.append(
             {
+                "from_name": a["short_name"],
+                "to_name": b["short_name"],
                 "from_cost": float(a["cost"]),
                 "to_cost": float(b["cost"]),
-                "from_mre": float(a["mre"]),
-                "to_mre": float(b["mre"]),
+                "from_mre": float(a[error]),
+                "to_mre": float(b[error]),
                 "extra_cost": extra,
                 "gain_pp": gain,
                 "pp_per_100_eur": 100 * gain / extra if extra > 0 else float("inf"),
+                "within_interval": _overlap(a, b, error),
                 "description": b["description"],
             }
         )
     return pd.DataFrame(rows)
 
 
+def infeasibility_reasons(trials: pd.DataFrame, *, budget: float | None = None, max_mre: float | None = None) -> list[str]:
+    """Why trials did not make the front, in words, most frequent first.
+
+    Parameters
+    ----------
+    trials : DataFrame
+        ``trials.csv``.
+    budget : float, optional
+        The study's budget (euro): trials that cost more broke it.
+    max_mre : float, optional
+        The study's error ceiling (per cent, on the pool score).
+
+    Returns
+    -------
+    list of str
+        E.g. ``"142 of 150 trials cost more than the 20 € budget (cheapest set
+        evaluated: 35 €)"``, ``"8 trials failed: empty sensor set"``.
+    """
+    evaluated = trials[trials["config_key"].astype(str) != ""] if "config_key" in trials.columns else trials
+    n = len(trials)
+    out: list[str] = []
+    cost = pd.to_numeric(evaluated.get("cost", pd.Series(dtype=float)), errors="coerce")
+    mre = pd.to_numeric(evaluated.get("mre", pd.Series(dtype=float)), errors="coerce")
+    if budget is not None and cost.notna().any():
+        over = int((cost > budget).sum())
+        if over:
+            positive = cost[cost > 0]
+            cheapest = f" (cheapest set evaluated: {_eur(positive.min())})" if positive.size else ""
+            out.append(f"{_count(over)} of {_count(n)} trials cost more than the {_eur(budget)} budget{cheapest}")
+    if max_mre is not None and mre.notna().any():
+        over = int((mre > max_mre).sum())
+        if over:
+            out.append(f"{_count(over)} of {_count(n)} trials have an error above the {max_mre:g} % ceiling (best: {_pct(mre.min())})")
+    if "reason" in trials.columns:
+        reasons = trials["reason"].fillna("").astype(str)
+        for text, k in reasons[reasons != ""].value_counts().items():
+            out.append(f"{_count(k)} trials failed: {text}")
+    if not out:
+        states = trials["state"].value_counts().to_dict() if "state" in trials.columns else {}
+        out.append(f"no trial completed with a defined error ({', '.join(f'{v} {k}' for k, v in states.items()) or 'no trials'})")
+    return out
+
+
 def front_text(pareto: pd.DataFrame, *, targets: Sequence[str], max_rows: int = 12, width: int = 70) -> str:
-    """A plain-text table of the front for the terminal (cheapest first)."""
+    """A plain-text table of the front for the terminal (cheapest first; validated errors when present)."""
     if pareto.empty:
         return "no feasible configuration on the front"
-    head = f"{'cost':>8}  {'mre':>8}  " + "  ".join(f"{'mre_' + t:>8}" for t in targets) + "  configuration"
+    error = error_column(pareto)
+    per = (lambda t: f"{VALIDATION}_{t}") if error == VALIDATION else (lambda t: f"mre_{t}")
+    names = short_names(pareto)
+    label = "validated" if error == VALIDATION else "mre"
+    head = f"{'':>4}  {'cost':>8}  {label:>9}  " + "  ".join(f"{t:>8}" for t in targets) + "  configuration"
     lines = [head, "-" * len(head)]
-    rows = pareto if len(pareto) <= max_rows else pd.concat([pareto.iloc[: max_rows - 1], pareto.iloc[[-1]]])
-    for i, (_, r) in enumerate(rows.iterrows()):
+    idx = list(range(len(pareto))) if len(pareto) <= max_rows else [*range(max_rows - 1), len(pareto) - 1]
+    for i, j in enumerate(idx):
+        r = pareto.iloc[j]
         if len(pareto) > max_rows and i == max_rows - 1:
-            lines.append(f"{'…':>8}  ({len(pareto) - max_rows} more in pareto.csv)")
+            lines.append(f"{'…':>4}  ({len(pareto) - max_rows} more in pareto.csv)")
         desc = str(r["description"])
         desc = desc if len(desc) <= width else desc[: width - 1] + "…"
-        lines.append(f"{r['cost']:>7.0f}€  {_pct(r['mre']):>8}  " + "  ".join(f"{_pct(r.get('mre_' + t)):>8}" for t in targets) + f"  {desc}")
+        lines.append(
+            f"{names[j]:>4}  {r['cost']:>7.0f}€  {_pct(r.get(error)):>9}  " + "  ".join(f"{_pct(r.get(per(t))):>8}" for t in targets) + f"  {desc}"
+        )
+    if error != VALIDATION:
+        lines.append("(errors are the search's own pool score: not validated)")
     return "\n".join(lines)
 
 
-def _md_table(frame: pd.DataFrame) -> str:
-    if frame.empty:
-        return "_none_\n"
-    cols = list(frame.columns)
-    out = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
-    for _, r in frame.iterrows():
-        out.append("| " + " | ".join(str(r[c]).replace("|", "\\|") for c in cols) + " |")
-    return "\n".join(out) + "\n"
+# ------------------------------------------------------------------ sections
+
+
+def _is_oracle(facts: Mapping[str, Any]) -> bool:
+    return str(facts.get("windows", "")).lower() == "oracle"
+
+
+def _source_lines(facts: Mapping[str, Any], validated: bool) -> list[str]:
+    """Where the numbers come from: data, windows, validation, in plain sentences."""
+    data = str(facts.get("data", "")).strip()
+    source = facts.get("data_source") or ("model" if "embedded" in data.lower() or "model" in data.lower() else "dataset")
+    if source == "model":
+        where = f"All numbers are on the embedded tire model, not your tire ({data or 'embedded tire model'})."
+    else:
+        where = f"All numbers are on {data or 'the study dataset'}."
+    windows = str(facts.get("windows", "")).lower()
+    window_text = {
+        "estimated": "Sub-area windows (entry / contact patch / exit) were estimated from each set's own curves, as a car could.",
+        "rated": "Sub-area windows come from the tire's rated contact length (fixed geometry a car knows), not from the curves.",
+        "oracle": "**Sub-area windows were cut with the simulator's true contact length, which no car knows (ORACLE).**",
+    }.get(windows, "")
+    val = facts.get("validation")
+    if validated and isinstance(val, Mapping):
+        how = (
+            f"Accuracy is **validated**: the {_count(val.get('n_pool'))} operating conditions of the search pool and "
+            f"{_count(val.get('n_validation'))} validation conditions were split once; the search never saw the validation "
+            f"block. Each front set and baseline was refit on the whole pool and scored once on the validation block; "
+            f"[lo–hi] is a 95 % bootstrap interval over validation conditions ({_count(val.get('n_bootstrap'))} resamples). "
+            f"The search's own score (*pool score*: {val.get('scheme', 'repeated splits inside the pool')}) is shown for comparison only."
+        )
+    elif validated:
+        how = (
+            "Accuracy is **validated** on conditions the search never saw, with a 95 % bootstrap interval [lo–hi]; "
+            "the pool score is the search's own."
+        )
+    else:
+        how = (
+            "**Not validated**: this study ran without a validation block, so every error below is the search's own "
+            "*pool score*, measured on the same conditions the search optimised on. It flatters the chosen sets; "
+            "treat small differences as noise."
+        )
+    return [line for line in (where, window_text, how) if line]
+
+
+def _front_table(front: pd.DataFrame, targets: Sequence[str], error: str) -> str:
+    validated = error == VALIDATION
+    table: dict[str, list[str]] = {"set": list(front["short_name"]), "cost": [_eur(v) for v in front["cost"]]}
+    if validated:
+        table["validated MRE [95 %]"] = [_pct_ci(r.get(VALIDATION), r.get(f"{VALIDATION}_lo"), r.get(f"{VALIDATION}_hi")) for _, r in front.iterrows()]
+        for t in targets:
+            table[f"{t} validated"] = [_pct(r.get(f"{VALIDATION}_{t}")) for _, r in front.iterrows()]
+        table["pool score"] = [_pct(v) for v in front["mre"]]
+    else:
+        table["MRE (pool score)"] = [_pct(v) for v in front["mre"]]
+        for t in targets:
+            table[f"{t}"] = [_pct(r.get(f"mre_{t}")) for _, r in front.iterrows()]
+    table["sensors"] = [str(d) for d in front["description"]]
+    return _md_table(pd.DataFrame(table))
+
+
+def _budget_section(front: pd.DataFrame, targets: Sequence[str], error: str) -> list[str]:
+    validated = error == VALIDATION
+    levels = budget_levels(front["cost"].tolist())
+    bands = best_per_budget(front, levels, error=error) if levels else pd.DataFrame()
+    if bands.empty:
+        return ["No front set has a defined error.", ""]
+    label = "validated MRE [95 %]" if validated else "MRE (pool score)"
+    table = pd.DataFrame(
+        {
+            "budget ≤": [_eur(v) for v in bands["budget"]],
+            "best set": list(bands["short_name"]),
+            "cost": [_eur(v) for v in bands["cost"]],
+            label: [_pct_ci(r.get(error), r.get(f"{error}_lo"), r.get(f"{error}_hi")) for _, r in bands.iterrows()],
+            **{
+                t: [_pct(r.get(f"{VALIDATION}_{t}" if validated else f"mre_{t}")) for _, r in bands.iterrows()]
+                for t in targets
+            },
+        }
+    )
+    lines = [_md_table(table)]
+    advice = []
+    for _, b in bands.iterrows():
+        cheaper = cheaper_within_interval(front, b, error=error)
+        if cheaper is not None:
+            advice.append(
+                f"- Budget ≤ {_eur(b['budget'])}: {cheaper['short_name']} and {b['short_name']} are within each other's intervals: "
+                f"{cheaper['short_name']} is cheaper ({_eur(cheaper['cost'])} against {_eur(b['cost'])}) and is the recommendation."
+            )
+    if advice:
+        lines += ["Where the intervals overlap, the validation block cannot tell the sets apart; take the cheaper:", "", *advice, ""]
+    elif validated:
+        lines += ["Each best set's interval is clear of every cheaper set's.", ""]
+    return lines
+
+
+def _baselines_section(baselines: pd.DataFrame, front: pd.DataFrame, targets: Sequence[str], error: str) -> list[str]:
+    if baselines.empty:
+        return ["No baselines were named.", ""]
+    validated = error == VALIDATION and has_validation(baselines)
+    rows = []
+    for _, b in baselines.iterrows():
+        if b.get("on_front"):
+            verdict = f"on the front as {b.get('on_front_as') or 'a front set'}"
+        elif b.get("dominated_by_front"):
+            name = b.get("dominated_by_name") or "a front set"
+            err = b.get("dominated_by_mre_validation") if validated else b.get("dominated_by_mre")
+            clearly = b.get("dominated_clearly")
+            qual = ""
+            if validated:
+                qual = " (clearly: intervals apart)" if clearly is True or clearly == True else " (intervals overlap: cheaper for the same accuracy)"  # noqa: E712
+            verdict = f"beaten by {name} ({_eur(b.get('dominated_by_cost'))}, {_pct(err)}){qual}"
+        elif front.empty:
+            verdict = "no front to compare with"
+        else:
+            verdict = "not beaten by the front"
+        row = {"baseline": b["name"], "cost": _eur(b["cost"])}
+        if validated:
+            row["validated MRE [95 %]"] = _pct_ci(b.get(VALIDATION), b.get(f"{VALIDATION}_lo"), b.get(f"{VALIDATION}_hi"))
+            row["pool score"] = _pct(b.get("mre"))
+        else:
+            row["MRE (pool score)"] = _pct(b.get("mre"))
+        row["verdict"] = verdict
+        row["sensors"] = b["description"]
+        rows.append(row)
+    lines = [_md_table(pd.DataFrame(rows))]
+    if any(str(c).startswith("paper_mre_") for c in baselines.columns):
+        parts = []
+        for _, b in baselines.iterrows():
+            vals = [(t, _num(b.get(f"paper_mre_{t}_pct"))) for t in targets if f"paper_mre_{t}_pct" in baselines.columns]
+            if any(math.isfinite(v) for _, v in vals):
+                parts.append(f"{b['name']}: " + " / ".join(f"{t} {v:.2f} %" for t, v in vals))
+        if parts:
+            lines += [f"The paper reports (Table 5, FE data, one split): {', '.join(parts)}.", ""]
+    return lines
+
+
+def _steps_section(front: pd.DataFrame, error: str) -> list[str]:
+    steps = improvement_steps(front, error=error)
+    if steps.empty:
+        names = list(front["short_name"])
+        return [f"The front has a single set ({names[0]}): there is no next step to buy." if len(names) == 1 else "No step lowers the error.", ""]
+    best = steps.sort_values("pp_per_100_eur", ascending=False).iloc[0]
+    last = steps.iloc[-1]
+    kind = "validated MRE" if error == VALIDATION else "MRE (pool score)"
+    lines = [
+        f"Best value: {best['from_name']} → {best['to_name']} ({_eur(best['from_cost'])} → {_eur(best['to_cost'])}) lowers the {kind} "
+        f"from {_pct(best['from_mre'])} to {_pct(best['to_mre'])} ({best['pp_per_100_eur']:.2f} points per 100 €). "
+        f"The last step ({last['from_name']} → {last['to_name']}, {_eur(last['from_cost'])} → {_eur(last['to_cost'])}) buys "
+        f"{last['gain_pp']:.2f} points" + (", within the intervals (may be noise)." if last["within_interval"] else "."),
+        "",
+    ]
+    shown = steps.head(8)
+    table = {
+        "step": [f"{a} → {b}" for a, b in zip(shown["from_name"], shown["to_name"])],
+        "cost": [f"{_eur(a)} → {_eur(b)}" for a, b in zip(shown["from_cost"], shown["to_cost"])],
+        kind: [f"{_pct(a)} → {_pct(b)}" for a, b in zip(shown["from_mre"], shown["to_mre"])],
+        "points per 100 €": [f"{v:.2f}" for v in shown["pp_per_100_eur"]],
+    }
+    if error == VALIDATION:
+        table["real?"] = ["within intervals: may be noise" if w else "yes: intervals apart" for w in shown["within_interval"]]
+    lines += [_md_table(pd.DataFrame(table))]
+    return lines
+
+
+def _diagnostics(trials: pd.DataFrame, front: pd.DataFrame, facts: Mapping[str, Any]) -> list[str]:
+    """Every count the run produced, said in words with whether it matters."""
+    n = len(trials)
+    failed = int((trials["state"] == "FAIL").sum()) if "state" in trials.columns else 0
+    dup = int(trials["duplicate_of"].notna().sum()) if "duplicate_of" in trials.columns else 0
+    unique = trials[trials["duplicate_of"].isna() & (trials["config_key"].astype(str) != "")] if "duplicate_of" in trials.columns else trials
+    n_sets = len(unique)
+    feasible = trials["feasible"].astype(bool) if "feasible" in trials.columns else pd.Series(True, index=trials.index)
+    infeasible = int(((trials["state"] == "COMPLETE") & ~feasible).sum()) if "state" in trials.columns else 0
+    fallback_cols = [c for c in trials.columns if c.startswith("fallback_")]
+    n_fallback = int(unique[fallback_cols].fillna(False).astype(bool).any(axis=1).sum()) if fallback_cols else 0
+    warn = {c.removeprefix("warnings_"): pd.to_numeric(unique[c], errors="coerce").fillna(0) for c in trials.columns if c.startswith("warnings_")}
+
+    def sets_with(name: str) -> int:
+        return int((warn[name] > 0).sum()) if name in warn else 0
+
+    def total(name: str) -> float:
+        return float(warn[name].sum()) if name in warn else 0.0
+
+    budget = facts.get("budget")
+    lines = [
+        "## Diagnostics",
+        "",
+        "What each count means and whether it matters for the numbers above.",
+        "",
+        f"- **Trials**: {_count(n)} ({_count(facts.get('n_new', n))} new in this run, sampler {facts.get('sampler', '–')}); "
+        f"{_count(dup)} repeated a set already evaluated and were answered from the cache; {_count(n_sets)} distinct sets evaluated.",
+        f"- **Undefined errors**: {_count(failed)} trials had no usable feature for a target (or no sensor) and count as failed; "
+        "the search learns to avoid them. Harmless unless most trials fail.",
+        f"- **Constraints**: {_count(infeasible)} completed trials broke a constraint"
+        + (f" (budget {_eur(budget)})" if budget else "")
+        + "; they are drawn as crosses in pareto.png and never on the front.",
+    ]
+    fw = total("FeatureWarning")
+    dropped = pd.to_numeric(unique.get("n_dropped_features", pd.Series(dtype=float)), errors="coerce")
+    drop_text = f"; on average {_rate(float(dropped.sum()), int(dropped.notna().sum()))} candidate features per set were dropped for it" if dropped.notna().any() else ""
+    lines.append(
+        f"- **Features not found**: {_count(fw)} (curve, feature) cases over {_count(n_sets)} sets, about {_rate(fw, n_sets)} per set{drop_text}. "
+        "A curve without enough significant extrema gives NaN for that feature; features with NaN are dropped before selection. "
+        "This does not bias the error, it narrows the features available."
+    )
+    sw = total("SensitivityWarning")
+    lines.append(
+        f"- **Features without an MDRM index**: {_count(sw)} candidate features over {_count(n_sets)} sets (about {_rate(sw, n_sets)} per set) "
+        "(counted once per target) had a NaN sensitivity index, so the threshold could not pick them; they are used only when no "
+        "feature of the set has an index. It can cost accuracy, it does not bias the error."
+    )
+    threshold = facts.get("threshold")
+    thr = f" {threshold:g}" if isinstance(threshold, (int, float)) else ""
+    lines.append(
+        f"- **Selection fallbacks**: in {_count(n_fallback)} of {_count(n_sets)} sets no feature reached the MDRM threshold{thr} for a target, "
+        "so the best-ranked features were used instead. Their errors are measured like any other; the features were just not chosen by sensitivity."
+    )
+    mw = total("MeasurementWarning")
+    front_keys = set(front["config_key"]) if len(front) and "config_key" in front.columns else set()
+    clipping_front = 0
+    if "MeasurementWarning" in warn and front_keys:
+        clipping_front = int(((warn["MeasurementWarning"] > 0) & unique["config_key"].isin(front_keys)).sum())
+    lines.append(
+        f"- **Sensor clipping**: {_count(mw)} readings clipped at a sensor's range or were sampled below its bandwidth, in "
+        f"{_count(sets_with('MeasurementWarning'))} of {_count(n_sets)} sets ({_count(clipping_front)} on the front). "
+        "Part of the sensor model: such a set is scored with the clipped curves, as in the car. It matters only for front sets that clip."
+    )
+    und = facts.get("sensitivity_undefined", 0)
+    lines += [
+        f"- **Undefined sensitivity indices**: {_count(und)} MDRM indices (map cells and per-feature indices) are NaN, where the mean "
+        "response is near zero along a cut line and MDRM is not defined (grey cells in the heatmaps). No number is biased by it; "
+        "those channels simply cannot be chosen by their index.",
+        "",
+    ]
+    return lines
 
 
 def summary_markdown(
@@ -148,118 +591,74 @@ def summary_markdown(
     name, description : str
         Study name and its one-line description.
     targets : sequence of str
+        Target forces (``Fx``, ``Fy``, …).
     trials, pareto, baselines : DataFrame
-        The three tables.
+        The three tables; ``pareto`` and ``baselines`` with the validated
+        columns (``mre_validation`` …, per cent) when the study validated.
     facts : mapping
-        ``data`` (one line on the data source), ``sampler``, ``n_new``,
-        ``budget`` (or None), ``sensitivity_undefined`` (count), ``storage``.
+        See the module docstring for every key (``data``, ``data_source``,
+        ``validation``, ``windows``, ``sampler``, ``n_new``, ``budget``,
+        ``max_mre``, ``sensitivity_undefined``, ``threshold``, ``storage``).
     timings : mapping
         Seconds per stage (``data``, ``sensitivity``, ``search``, ``reports``,
         ``total``).
     dashboard : str or None
         The optuna-dashboard command (None for an in-memory study).
+
+    Returns
+    -------
+    str
+        Markdown.
     """
-    lines = [f"# Study `{name}`", ""]
-    if description:
-        lines += [description.strip(), ""]
-    per_force = ", ".join(f"mre_{t}" for t in targets)
-    lines += [
-        f"Objectives: cost (€) and test mean relative error (MRE; `mre` is the mean of {per_force}). "
-        f"Data: {facts.get('data', '')}.",
-        "",
-        "## Best configuration per budget",
-        "",
-    ]
-    levels = budget_levels(pareto["cost"].tolist()) if len(pareto) else []
-    bands = best_per_budget(pareto, levels) if levels else pd.DataFrame()
-    if bands.empty:
-        lines += ["No feasible configuration was found; see trials.csv (column `reason`).", ""]
-    else:
-        table = pd.DataFrame(
-            {
-                "budget ≤": [_eur(v) for v in bands["budget"]],
-                "cost": [_eur(v) for v in bands["cost"]],
-                "MRE": [_pct(v) for v in bands["mre"]],
-                **{f"MRE {t}": [_pct(v) for v in bands.get(f"mre_{t}", [])] for t in targets},
-                "sensors": bands["description"].tolist(),
-            }
-        )
-        lines += [_md_table(table)]
-    lines += ["## Where the baselines stand", ""]
-    if baselines.empty:
-        lines += ["No baselines were named.", ""]
-    else:
-        rows = []
-        for _, b in baselines.iterrows():
-            if b.get("dominated_by_front"):
-                verdict = f"beaten by {_eur(b['dominated_by_cost'])} / {_pct(b['dominated_by_mre'])}: {b['dominated_by']}"
-            elif b.get("on_front"):
-                verdict = "on the front"
-            else:
-                verdict = "not dominated"
-            rows.append({"baseline": b["name"], "cost": _eur(b["cost"]), "MRE": _pct(b["mre"]), "verdict": verdict, "sensors": b["description"]})
-        lines += [_md_table(pd.DataFrame(rows))]
-        if any(c.startswith("paper_mre_") for c in baselines.columns):
-            ref = ", ".join(
-                f"{b['name']}: " + " / ".join(f"{t} {b.get(f'paper_mre_{t}_pct', float('nan')):.2f} %" for t in targets if f"paper_mre_{t}_pct" in baselines.columns)
-                for _, b in baselines.iterrows()
-                if any(np.isfinite(float(b.get(f"paper_mre_{t}_pct", float("nan")))) for t in targets if f"paper_mre_{t}_pct" in baselines.columns)
-            )
-            if ref:
-                lines += [f"The paper reports (Table 5, FE data): {ref}.", ""]
-    lines += ["## What the next euro buys", ""]
-    steps = improvement_steps(pareto) if len(pareto) else pd.DataFrame()
-    if steps.empty:
-        lines += ["The front has a single configuration.", ""]
-    else:
-        best = steps.sort_values("pp_per_100_eur", ascending=False).iloc[0]
+    oracle = _is_oracle(facts)
+    front = _with_names(pareto) if len(pareto) else pareto
+    validated = len(front) > 0 and has_validation(front)
+    error = VALIDATION if validated else "mre"
+    title = f"# ORACLE study `{name}`: not a forecast for a car" if oracle else f"# Study `{name}`"
+    lines = [title, ""]
+    if oracle:
         lines += [
-            f"Best value: {_eur(best['from_cost'])} → {_eur(best['to_cost'])} lowers the MRE from {_pct(best['from_mre'])} "
-            f"to {_pct(best['to_mre'])} ({best['pp_per_100_eur']:.2f} points per 100 €). "
-            f"The last step ({_eur(steps.iloc[-1]['from_cost'])} → {_eur(steps.iloc[-1]['to_cost'])}) buys "
-            f"{steps.iloc[-1]['gain_pp']:.2f} points.",
+            "> **ORACLE**: the features of this run were cut with the simulator's true contact length, which no car knows. "
+            "Its errors are a best case, not what a car would achieve.",
             "",
         ]
-        shown = steps.head(8)
+    if description:
+        lines += [description.strip(), ""]
+    lines += [*_source_lines(facts, validated), "", NOTATION, ""]
+
+    lines += ["## The front: the best sets for their cost", ""]
+    if front.empty:
+        reasons = infeasibility_reasons(trials, budget=facts.get("budget"), max_mre=facts.get("max_mre"))
         lines += [
-            _md_table(
-                pd.DataFrame(
-                    {
-                        "step": [f"{_eur(a)} → {_eur(b)}" for a, b in zip(shown["from_cost"], shown["to_cost"])],
-                        "MRE": [f"{_pct(a)} → {_pct(b)}" for a, b in zip(shown["from_mre"], shown["to_mre"])],
-                        "points per 100 €": [f"{v:.2f}" for v in shown["pp_per_100_eur"]],
-                        "then": shown["description"].tolist(),
-                    }
-                )
-            )
+            "**The front is empty: no sensor set met the constraints**: " + "; ".join(reasons) + ".",
+            "",
+            "Relax the budget or the error ceiling in the study file, or widen the search space; pareto.png shows the infeasible trials.",
+            "",
         ]
-    n = len(trials)
-    failed = int((trials["state"] == "FAIL").sum())
-    dup = int(trials["duplicate_of"].notna().sum())
-    unique = trials[trials["duplicate_of"].isna() & (trials["config_key"] != "")]
-    fallback_cols = [c for c in trials.columns if c.startswith("fallback_")]
-    n_fallback = int(unique[fallback_cols].fillna(False).astype(bool).any(axis=1).sum()) if fallback_cols else 0
-    warn = {c.removeprefix("warnings_"): int(unique[c].sum()) for c in trials.columns if c.startswith("warnings_")}
-    infeasible = int(((trials["state"] == "COMPLETE") & ~trials["feasible"].astype(bool)).sum())
+    else:
+        lines += [
+            f"{len(front)} sets, named P1… in cost order (the names are used below and in pareto.png); "
+            f"`mre` is the mean over {', '.join(targets)}.",
+            "",
+            _front_table(front, targets, error),
+            "## Best set per budget" + (" (validated)" if validated else " (pool score)"),
+            "",
+            *_budget_section(front, targets, error),
+        ]
+    lines += ["## Where the baselines stand" + (" (validated)" if validated else ""), ""]
+    lines += _baselines_section(baselines, front, targets, VALIDATION if has_validation(baselines) else "mre")
+    lines += ["## What the next euro buys" + (" (validated)" if validated else ""), ""]
+    lines += _steps_section(front, error) if len(front) else ["Nothing: the front is empty (see above).", ""]
+    lines += _diagnostics(trials, front, facts)
     lines += [
-        "## Quality checks",
-        "",
-        f"- {n} trials ({facts.get('n_new', n)} new in this run, sampler {facts.get('sampler', '')}); {dup} repeated a configuration "
-        f"and were answered from the cache; {len(unique)} distinct configurations evaluated.",
-        f"- {failed} trials have an undefined error (no usable feature for a target, or no sensor) and count as failed; "
-        f"{infeasible} completed trials break a constraint" + (f" (budget {facts['budget']:g} €)." if facts.get("budget") else "."),
-        f"- Feature selection fell back to the best k features in {n_fallback} configurations.",
-        "- Warnings over distinct configurations: " + ", ".join(f"{k} {v}" for k, v in warn.items()) + ".",
-        f"- Sensitivity indices left undefined (NaN) by MDRM: {facts.get('sensitivity_undefined', 0)}.",
-        "",
         "## Runtime",
         "",
         "- " + ", ".join(f"{k} {v:.1f} s" for k, v in timings.items()) + ".",
         "",
         "## Files and dashboard",
         "",
-        "trials.csv (every trial), pareto.csv (the front), baselines.csv, sensitivity.csv, figures/*.png. Study storage: "
-        f"`{facts.get('storage', '')}`.",
+        "trials.csv (every trial, pool scores), pareto.csv (the front), baselines.csv, sensitivity.csv, figures/*.png. "
+        f"Study storage: `{facts.get('storage', '')}`.",
         "",
     ]
     if dashboard:

@@ -7,7 +7,21 @@ the mean over targets of ``mre_<F>``, in per cent like ``nrmse_<F>``;
 
 ``pareto.csv`` is exactly the non-dominated subset of the feasible, completed
 rows of ``trials.csv`` under the study's objectives, one row per configuration
-(the first trial that evaluated it), sorted by cost.
+(the first trial that evaluated it), sorted by cost, with a short name
+``P1, P2, …`` in cost order that the summary and ``pareto.png`` use.
+
+Validated errors
+    When the study keeps a validation block, the front and the baselines carry
+    ``mre_validation`` (with ``mre_validation_lo`` / ``_hi``, a 95 % bootstrap
+    interval over validation conditions) and ``mre_validation_<F>`` (+ ``_lo`` /
+    ``_hi``), all in per cent: each set refit on the whole search pool and scored
+    once on conditions the search never saw.  ``mre`` is then the *pool score*
+    (the search's own objective) and ``mre_pool_sd`` its spread over folds.
+
+Column order (:func:`order_columns`)
+    identifiers, cost, validated errors, pool score, per-force metrics, the set's
+    description, diagnostics, then the long feature lists (``features_<F>``) last,
+    so that a row reads by eye up to its description.
 """
 
 from __future__ import annotations
@@ -21,6 +35,13 @@ import pandas as pd
 
 __all__ = [
     "METRIC_ORDER",
+    "VALIDATION",
+    "has_validation",
+    "validated_column",
+    "short_names",
+    "order_columns",
+    "features_frame",
+    "mark_dominance",
     "trial_row",
     "trials_frame",
     "non_dominated",
@@ -33,6 +54,118 @@ METRIC_ORDER: tuple[str, ...] = ("mre", "nrmse", "mae", "rmse", "max_abs_error",
 # One placement of SensorSet.key: position:type:axes x count.
 _KEY_PART = re.compile(r"^([a-z_]+):([a-z_]+):([123]+)x(\d+)$")
 _WARNING_CLASSES = ("FeatureWarning", "SensitivityWarning", "MeasurementWarning")
+
+#: The combined validated error column (per cent); its interval is ``<VALIDATION>_lo`` / ``_hi``.
+VALIDATION = "mre_validation"
+# Leading identifier columns, in this order, whichever a table has.
+_ID_COLUMNS = ("rank", "short_name", "name", "number", "state")
+# Columns that describe the set in words or keys: right after the numbers a manager reads.
+_SET_COLUMNS = ("description", "n_sensors", "n_channels", "feasible", "config_key")
+# Baseline verdict and reference columns (baselines.csv), after the set.
+_VERDICT_PREFIXES = ("on_front", "dominated_", "paper_")
+
+
+def has_validation(frame: pd.DataFrame) -> bool:
+    """True when ``frame`` carries at least one finite validated error (``mre_validation``)."""
+    return VALIDATION in frame.columns and bool(np.isfinite(pd.to_numeric(frame[VALIDATION], errors="coerce")).any())
+
+
+def validated_column(objective: str) -> str:
+    """The validated counterpart of an error objective: ``mre`` → ``mre_validation``, ``mre_Fx`` → ``mre_validation_Fx``.
+
+    Objectives that are not errors (``cost``) are returned unchanged.
+    """
+    if objective == "mre":
+        return VALIDATION
+    if objective.startswith("mre_"):
+        return f"{VALIDATION}_{objective.removeprefix('mre_')}"
+    return objective
+
+
+def short_names(pareto: pd.DataFrame) -> list[str]:
+    """Short names of the front's rows: ``P1, P2, …`` in cost order (then error, then trial).
+
+    Uses the ``short_name`` column when the table has one (``pareto_frame`` adds
+    it), so a table re-sorted or merged later keeps its names.
+
+    Returns
+    -------
+    list of str
+        One name per row of ``pareto``, in row order.
+    """
+    if "short_name" in pareto.columns and pareto["short_name"].notna().all():
+        return [str(v) for v in pareto["short_name"]]
+    keys = [c for c in ("cost", "mre", "number") if c in pareto.columns]
+    order = pareto.reset_index(drop=True).sort_values(keys, kind="stable").index if keys else range(len(pareto))
+    names = [""] * len(pareto)
+    for i, row in enumerate(order):
+        names[row] = f"P{i + 1}"
+    return names
+
+
+def order_columns(frame: pd.DataFrame, *, targets: Sequence[str] | None = None) -> pd.DataFrame:
+    """The same table with its columns in reading order.
+
+    Order: identifiers (``rank, short_name, name, number, state``), ``cost``,
+    validated errors (``mre_validation`` and its interval, then per force),
+    the pool score (``mre``, ``mre_pool_sd``), per-force metrics in
+    :data:`METRIC_ORDER`, the set (``description … config_key``), baseline
+    verdicts and references, diagnostics (fallbacks, warnings, timings,
+    ``reason`` …, any column not named here), and the long ``features_<F>`` lists last.
+
+    Parameters
+    ----------
+    frame : DataFrame
+    targets : sequence of str, optional
+        Target forces, for the per-force order (default: read from the columns).
+
+    Returns
+    -------
+    DataFrame
+        A reordered copy; no column is added or dropped.
+    """
+    cols = list(frame.columns)
+    if targets is None:
+        found = [m.group(1) for c in cols if (m := re.fullmatch(r"mre_(?:validation_)?(F[a-z])", c))]
+        targets = list(dict.fromkeys(found))
+    validated = [VALIDATION, f"{VALIDATION}_lo", f"{VALIDATION}_hi"]
+    for f in targets:
+        validated += [f"{VALIDATION}_{f}", f"{VALIDATION}_{f}_lo", f"{VALIDATION}_{f}_hi"]
+    metrics = [f"{m}_{f}" for m in METRIC_ORDER for f in targets]
+    first = [*_ID_COLUMNS, "cost", *validated, "mre", "mre_pool_sd", *metrics, *_SET_COLUMNS]
+    head = [c for c in first if c in cols]
+    verdicts = [c for c in cols if c not in head and c.startswith(_VERDICT_PREFIXES)]
+    features = [c for c in cols if c.startswith("features_")]
+    rest = [c for c in cols if c not in head and c not in verdicts and c not in features]
+    return frame.loc[:, head + verdicts + rest + features]
+
+
+def features_frame(frame: pd.DataFrame, *, targets: Sequence[str]) -> pd.DataFrame:
+    """The selected features of each set as a long table (one row per set and target).
+
+    An optional companion to ``pareto.csv`` / ``baselines.csv`` for who wants
+    the feature lists apart from the numbers (``features.csv``).
+
+    Parameters
+    ----------
+    frame : DataFrame
+        ``pareto.csv`` or ``baselines.csv`` (``short_name`` or ``name``, ``config_key``,
+        ``features_<F>``).
+    targets : sequence of str
+
+    Returns
+    -------
+    DataFrame
+        ``set, config_key, target, n_features, features`` (space-separated names).
+    """
+    label = frame["short_name"] if "short_name" in frame.columns else frame["name"] if "name" in frame.columns else pd.Series(range(len(frame)), index=frame.index)
+    rows = []
+    for i, (_, r) in enumerate(frame.iterrows()):
+        for f in targets:
+            names = str(r.get(f"features_{f}", "") or "")
+            names = "" if names == "nan" else names
+            rows.append({"set": label.iloc[i], "config_key": r.get("config_key", ""), "target": f, "n_features": len(names.split()), "features": names})
+    return pd.DataFrame(rows, columns=["set", "config_key", "target", "n_features", "features"])
 
 
 def _f(value: Any) -> float:
@@ -111,7 +244,7 @@ def trials_frame(trials: Iterable[Any], *, targets: Sequence[str]) -> pd.DataFra
     if frame.empty:
         frame = pd.DataFrame(columns=["number", "state", *trial_row({}, targets=targets), "duplicate_of", "enqueued_as", "duration_s"])
     frame["duplicate_of"] = frame["duplicate_of"].astype("Int64")
-    return frame
+    return order_columns(frame, targets=targets)
 
 
 def non_dominated(points: np.ndarray) -> np.ndarray:
@@ -172,7 +305,9 @@ def pareto_frame(trials: pd.DataFrame, *, objectives: Sequence[str]) -> pd.DataF
     DataFrame
         The same columns as ``trials`` (without ``state``, ``duplicate_of``,
         ``duration_s``), one row per configuration, sorted by cost then error,
-        with the first column ``rank`` (1 = cheapest).
+        with the first columns ``rank`` (1 = cheapest) and ``short_name``
+        (``P<rank>``), in :func:`order_columns` order.  Empty (with the
+        columns) when no trial is feasible.
     """
     ok = trials[(trials["state"] == "COMPLETE") & trials["feasible"].astype(bool)]
     ok = ok[np.isfinite(ok[list(objectives)].to_numpy(dtype=float)).all(axis=1)]
@@ -181,11 +316,112 @@ def pareto_frame(trials: pd.DataFrame, *, objectives: Sequence[str]) -> pd.DataF
     front = ok[mask].sort_values(list(objectives) + ["number"], kind="stable").reset_index(drop=True)
     front = front.drop(columns=[c for c in ("state", "duplicate_of", "duration_s") if c in front.columns])
     front.insert(0, "rank", np.arange(1, len(front) + 1))
-    return front
+    front.insert(1, "short_name", [f"P{i}" for i in front["rank"]])
+    return order_columns(front)
 
 
 def _dominates(a: np.ndarray, b: np.ndarray) -> bool:
     return bool(np.all(a <= b) and np.any(a < b))
+
+
+def _column(frame: pd.DataFrame | Mapping[str, Any], name: str) -> np.ndarray:
+    if isinstance(frame, pd.DataFrame):
+        if name not in frame.columns:
+            return np.full(len(frame), np.nan)
+        return pd.to_numeric(frame[name], errors="coerce").to_numpy(dtype=float)
+    return np.array([_f(frame.get(name))])
+
+
+def mark_dominance(baselines: pd.DataFrame, pareto: pd.DataFrame, *, objectives: Sequence[str]) -> pd.DataFrame:
+    """Decide, for each baseline, whether a front set beats it; returns a copy with the verdict columns.
+
+    The rule
+        With validated errors on both tables (:func:`has_validation`), the
+        comparison uses them: each error objective ``o`` is read as its
+        validated column (:func:`validated_column`, e.g. ``mre`` →
+        ``mre_validation``), ``cost`` as it is.  A front set *dominates* a
+        baseline when it is no worse in every objective and strictly better in
+        one (Pareto dominance, on validated errors).  The verdict is *clear*
+        (``dominated_clearly``) when, in addition, the dominating set's upper
+        interval bound (``mre_validation_hi``) lies below the baseline's lower
+        bound (``mre_validation_lo``): the gain is larger than the validation
+        noise.  Without validation, the pool score (the search's objective) is
+        used and ``dominated_clearly`` is NA.  A baseline whose error is
+        undefined is dominated by any defined set at no higher cost.  The set
+        named is the most accurate dominating one (on the first error objective).
+
+    Parameters
+    ----------
+    baselines : DataFrame
+        One row per baseline with ``cost``, the error objectives (and the
+        validated columns when present), ``config_key``.
+    pareto : DataFrame
+        :func:`pareto_frame`'s table (with the validated columns when present).
+    objectives : sequence of str
+        The study's objectives (``["cost", "mre"]`` by default).
+
+    Returns
+    -------
+    DataFrame
+        ``baselines`` plus ``on_front, on_front_as`` (the front's short name),
+        ``dominated_by_front, dominated_clearly, dominated_by`` (description),
+        ``dominated_by_name`` (short name), ``dominated_by_key, dominated_by_cost,
+        dominated_by_mre`` (pool score), ``dominated_by_mre_validation``,
+        ``dominance_basis`` ("validated" or "pool score").
+    """
+    validated = has_validation(pareto) and has_validation(baselines)
+    cols = [validated_column(o) for o in objectives] if validated else list(objectives)
+    front = np.column_stack([_column(pareto, c) for c in cols]) if len(pareto) else np.empty((0, len(cols)))
+    names = short_names(pareto) if len(pareto) else []
+    keys = list(pareto["config_key"]) if len(pareto) else []
+    out = baselines.copy()
+    verdicts: list[dict[str, Any]] = []
+    for _, row in baselines.iterrows():
+        point = np.array([_f(row.get(c)) for c in cols])
+        v: dict[str, Any] = {}
+        key = row.get("config_key")
+        v["on_front"] = bool(len(pareto)) and key in set(keys)
+        v["on_front_as"] = names[keys.index(key)] if v["on_front"] else ""
+        usable = np.isfinite(front).all(axis=1) if len(front) else np.zeros(0, dtype=bool)
+        if np.isfinite(point).all():
+            dominating = [i for i in range(len(front)) if usable[i] and _dominates(front[i], point)]
+        else:
+            # An undefined error is dominated by any defined one at no higher cost.
+            dominating = [i for i in range(len(front)) if usable[i] and (front[i][0] <= point[0] or not math.isfinite(point[0]))]
+        v["dominated_by_front"] = bool(dominating)
+        v["dominance_basis"] = "validated" if validated else "pool score"
+        if dominating:
+            best = min(dominating, key=lambda i: (front[i][1], front[i][0]))
+            hit = pareto.iloc[best]
+            v["dominated_by"] = hit["description"]
+            v["dominated_by_name"] = names[best]
+            v["dominated_by_key"] = hit["config_key"]
+            v["dominated_by_cost"] = float(hit["cost"])
+            v["dominated_by_mre"] = _f(hit.get("mre"))
+            v["dominated_by_mre_validation"] = _f(hit.get(VALIDATION))
+            if validated:
+                hi, lo = _f(hit.get(f"{VALIDATION}_hi")), _f(row.get(f"{VALIDATION}_lo"))
+                v["dominated_clearly"] = bool(math.isfinite(hi) and (not math.isfinite(lo) or hi < lo))
+            else:
+                v["dominated_clearly"] = pd.NA
+        else:
+            v.update(
+                {
+                    "dominated_by": "",
+                    "dominated_by_name": "",
+                    "dominated_by_key": "",
+                    "dominated_by_cost": float("nan"),
+                    "dominated_by_mre": float("nan"),
+                    "dominated_by_mre_validation": float("nan"),
+                    "dominated_clearly": pd.NA if not validated else False,
+                }
+            )
+        verdicts.append(v)
+    for name in verdicts[0] if verdicts else ():
+        out[name] = [v[name] for v in verdicts]
+    if verdicts:
+        out["dominated_clearly"] = out["dominated_clearly"].astype("boolean")
+    return order_columns(out)
 
 
 def baselines_frame(
@@ -201,7 +437,8 @@ def baselines_frame(
     ----------
     rows : mapping name → row
         :func:`trial_row` of each baseline (plus ``number``, the trial that
-        evaluated it, or missing when it was evaluated outside the search).
+        evaluated it, or missing when it was evaluated outside the search; plus
+        the validated columns when the study validated).
     pareto : DataFrame
         :func:`pareto_frame`'s table.
     objectives : sequence of str
@@ -212,37 +449,21 @@ def baselines_frame(
     Returns
     -------
     DataFrame
-        ``name, description, cost, mre, …, feasible, config_key, number,
-        on_front, dominated_by_front, dominated_by, dominated_by_key,
-        dominated_by_cost, dominated_by_mre`` (+ reference columns).  The
-        dominating configuration shown is the most accurate one on the front
-        that dominates the baseline (its error under the study's first error
-        objective).
+        ``name``, the rows' columns, the verdict columns of
+        :func:`mark_dominance` (whose docstring states the rule: validated
+        errors when both tables carry them, else the pool score), and the
+        reference columns; in :func:`order_columns` order.  When validation
+        columns are added after this call, call :func:`mark_dominance` again.
     """
     out = []
-    front = pareto[list(objectives)].to_numpy(dtype=float) if len(pareto) else np.empty((0, len(objectives)))
     for name, row in rows.items():
         r: dict[str, Any] = {"name": name, **row}
-        point = np.array([_f(row.get(o)) for o in objectives])
-        r["on_front"] = bool(len(pareto)) and row.get("config_key") in set(pareto["config_key"])
-        dominating = [i for i in range(len(front)) if np.isfinite(point).all() and _dominates(front[i], point)]
-        if not np.isfinite(point).all():
-            # An undefined error is dominated by any defined one at no higher cost.
-            dominating = [i for i in range(len(front)) if front[i][0] <= point[0] or not math.isfinite(point[0])]
-        r["dominated_by_front"] = bool(dominating)
-        if dominating:
-            best = min(dominating, key=lambda i: (front[i][1], front[i][0]))
-            hit = pareto.iloc[best]
-            r["dominated_by"] = hit["description"]
-            r["dominated_by_key"] = hit["config_key"]
-            r["dominated_by_cost"] = float(hit["cost"])
-            r["dominated_by_mre"] = float(hit["mre"])
-        else:
-            r.update({"dominated_by": "", "dominated_by_key": "", "dominated_by_cost": float("nan"), "dominated_by_mre": float("nan")})
         for k, v in (reference or {}).get(name, {}).items():
             r[k] = v
         out.append(r)
     frame = pd.DataFrame(out)
     if "number" in frame.columns:
         frame["number"] = frame["number"].astype("Int64")
-    return frame
+    if frame.empty:
+        return frame
+    return mark_dominance(frame, pareto, objectives=objectives)
