@@ -158,7 +158,7 @@ def test_front_text_and_summary_mention_the_essentials() -> None:
     assert "## Best set per budget (pool score)" in md and "| ≤" not in md
     assert "beaten by P2 (125 €, 0.05 %)" in md
     assert "Table 5" in md and "Fx 9.59 %" in md
-    assert "1 repeated a set already evaluated" in md and "1 trials had no usable feature" in md
+    assert "1 repeated a set already evaluated" in md and "1 trial had no usable feature" in md
     assert "optuna-dashboard sqlite:////x/study.db" in md
     assert "**Undefined sensitivity indices**: 4 MDRM indices" in md
     assert len(md.splitlines()) < 100  # a few screens at most

@@ -107,6 +107,11 @@ def _count(n: Any) -> str:
     return "–" if not math.isfinite(v) else f"{int(round(v)):,}"
 
 
+def _n(count: Any, word: str) -> str:
+    """``"1 trial"``, ``"3 trials"`` (with thousands separators)."""
+    return f"{_count(count)} {word}" + ("" if _num(count) == 1 else "s")
+
+
 def _rate(total: float, n: int) -> str:
     """A per-set rate that reads: ``1,805`` or ``0.4``."""
     if n <= 0:
@@ -303,7 +308,7 @@ def infeasibility_reasons(trials: pd.DataFrame, *, budget: float | None = None, 
     if "reason" in trials.columns:
         reasons = trials["reason"].fillna("").astype(str)
         for text, k in reasons[reasons != ""].value_counts().items():
-            out.append(f"{_count(k)} trials failed: {text}")
+            out.append(f"{_n(k, 'trial')} failed: {text}")
     if not out:
         states = trials["state"].value_counts().to_dict() if "state" in trials.columns else {}
         out.append(f"no trial completed with a defined error ({', '.join(f'{v} {k}' for k, v in states.items()) or 'no trials'})")
@@ -526,9 +531,9 @@ def _diagnostics(trials: pd.DataFrame, front: pd.DataFrame, facts: Mapping[str, 
         "",
         f"- **Trials**: {_count(n)} ({_count(facts.get('n_new', n))} new in this run, sampler {facts.get('sampler', '–')}); "
         f"{_count(dup)} repeated a set already evaluated and were answered from the cache; {_count(n_sets)} distinct sets evaluated.",
-        f"- **Undefined errors**: {_count(failed)} trials had no usable feature for a target (or no sensor) and count as failed; "
+        f"- **Undefined errors**: {_n(failed, 'trial')} had no usable feature for a target (or no sensor) and count as failed; "
         "the search learns to avoid them. Harmless unless most trials fail.",
-        f"- **Constraints**: {_count(infeasible)} completed trials broke a constraint"
+        f"- **Constraints**: {_n(infeasible, 'completed trial')} broke a constraint"
         + (f" (budget {_eur(budget)})" if budget else "")
         + "; they are drawn as crosses in pareto.png and never on the front.",
     ]
@@ -541,11 +546,14 @@ def _diagnostics(trials: pd.DataFrame, front: pd.DataFrame, facts: Mapping[str, 
         "This does not bias the error, it narrows the features available."
     )
     sw = total("SensitivityWarning")
-    lines.append(
-        f"- **Features without an MDRM index**: {_count(sw)} candidate features over {_count(n_sets)} sets (about {_rate(sw, n_sets)} per set) "
-        "(counted once per target) had a NaN sensitivity index, so the threshold could not pick them; they are used only when no "
-        "feature of the set has an index. It can cost accuracy, it does not bias the error."
-    )
+    if sw:
+        lines.append(
+            f"- **Features without an MDRM index**: {_count(sw)} candidate features over {_count(n_sets)} sets (about {_rate(sw, n_sets)} per set, "
+            "counted once per target) had a NaN sensitivity index, so the threshold could not pick them; they are used only when no "
+            "feature of the set has an index. It can cost accuracy, it does not bias the error."
+        )
+    else:
+        lines.append("- **Features without an MDRM index**: none; every candidate feature could be judged by its index.")
     threshold = facts.get("threshold")
     thr = f" {threshold:g}" if isinstance(threshold, (int, float)) else ""
     lines.append(
@@ -557,11 +565,14 @@ def _diagnostics(trials: pd.DataFrame, front: pd.DataFrame, facts: Mapping[str, 
     clipping_front = 0
     if "MeasurementWarning" in warn and front_keys:
         clipping_front = int(((warn["MeasurementWarning"] > 0) & unique["config_key"].isin(front_keys)).sum())
-    lines.append(
-        f"- **Sensor clipping**: {_count(mw)} readings clipped at a sensor's range or were sampled below its bandwidth, in "
-        f"{_count(sets_with('MeasurementWarning'))} of {_count(n_sets)} sets ({_count(clipping_front)} on the front). "
-        "Part of the sensor model: such a set is scored with the clipped curves, as in the car. It matters only for front sets that clip."
-    )
+    if not mw:
+        lines.append("- **Sensor clipping**: none; no sensor reading clipped at its range.")
+    else:
+        lines.append(
+            f"- **Sensor clipping**: {_count(mw)} readings clipped at a sensor's range or were sampled below its bandwidth, in "
+            f"{_count(sets_with('MeasurementWarning'))} of {_count(n_sets)} sets ({_count(clipping_front)} on the front). "
+            "Part of the sensor model: such a set is scored with the clipped curves, as in the car. It matters only for front sets that clip."
+        )
     und = facts.get("sensitivity_undefined", 0)
     lines += [
         f"- **Undefined sensitivity indices**: {_count(und)} MDRM indices (map cells and per-feature indices) are NaN, where the mean "
