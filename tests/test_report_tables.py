@@ -183,3 +183,97 @@ def test_position_type_counts() -> None:
     assert counts.loc["crown", "accelerometer"] == 3
     assert counts.loc["sidewall_r", "displacement"] == 1 and counts.loc["rim_r", "displacement"] == 1
     assert counts.to_numpy().sum() == 5
+
+
+# ---------------------------------------------------------------- pareto.png with validated errors
+
+
+def _validated(frame: pd.DataFrame, shift: float = 1.3) -> pd.DataFrame:
+    """Validated columns (in %) from the pool score: validated = shift × pool, interval ±20 %."""
+    out = frame.copy()
+    v = out["mre"].to_numpy(dtype=float) * shift
+    out["mre_validation"], out["mre_validation_lo"], out["mre_validation_hi"] = v, 0.8 * v, 1.2 * v
+    return out
+
+
+def _crowded() -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """Twelve front sets and eight baselines packed into a small corner of the plane."""
+    rows = [trial(i, attrs(f"crown:accelerometer:1x{i + 1}", 30.0 + 4 * i, 2.0 / (1 + 0.15 * i))) for i in range(12)]
+    rows += [trial(20 + j, attrs(f"rim_l:displacement:1x{j + 1}", 45.0 + 2 * j, 1.6 + 0.05 * j)) for j in range(8)]
+    rows += [trial(40, attrs("shoulder_l:strain_gauge:1x1", 900.0, 80.0))]  # far away: forces a wide, log error axis
+    frame = trials_frame(rows, targets=TARGETS)
+    front = _validated(pareto_frame(frame, objectives=["cost", "mre"]))
+    base_rows = {f"paper_model_{j + 1}": {**trial_row(attrs(f"rim_l:displacement:1x{j + 1}", 45.0 + 2 * j, 1.6 + 0.05 * j), targets=TARGETS),
+                                            "mre_validation": 2.0 + 0.05 * j, "mre_validation_lo": 1.8, "mre_validation_hi": 2.3} for j in range(8)}
+    base = baselines_frame(base_rows, front, objectives=["cost", "mre"])
+    return frame, front, base
+
+
+def test_pareto_labels_do_not_overlap_on_a_crowded_front() -> None:
+    import matplotlib.pyplot as plt
+    from matplotlib.text import Text
+
+    from placement.report.figures import pareto_figure
+
+    frame, front, base = _crowded()
+    fig = pareto_figure(frame, front, base, title="crowded")
+    try:
+        fig.canvas.draw()  # measure the labels where the saved figure has them
+        renderer = fig.canvas.get_renderer()
+        texts = [a.get_text() for a in fig.labels]
+        assert texts == [f"P{i}" for i in range(1, len(front) + 1)] + [f"paper_model_{j}" for j in range(1, 9)]
+        boxes = [Text.get_window_extent(a, renderer) for a in fig.labels]
+        clashes = [(texts[i], texts[j]) for i in range(len(boxes)) for j in range(i) if boxes[i].overlaps(boxes[j])]
+        assert clashes == []
+        # labels moved off their points carry a leader line
+        assert any(a.arrow_patch is not None for a in fig.labels)
+        assert fig.axes[0].get_yscale() == "log"
+    finally:
+        plt.close(fig)
+
+
+def test_pareto_draws_validated_intervals_and_says_what_is_validated() -> None:
+    import matplotlib.pyplot as plt
+    from matplotlib.container import ErrorbarContainer
+
+    from placement.report.figures import pareto_figure
+
+    frame, front, base = _crowded()
+    fig = pareto_figure(frame, front, base, validation={"n_pool": 80, "n_validation": 20, "scheme": "5-fold"})
+    try:
+        ax = fig.axes[0]
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert f"front: validated MRE, 95 % interval ({len(front)})" in legend
+        assert "front: pool score" in legend and "baselines: validated MRE, 95 % interval" in legend
+        bars = [c for c in ax.containers if isinstance(c, ErrorbarContainer)]
+        assert len(bars) == 2  # front and baselines
+        caption = fig.caption.get_text()
+        assert "validated MRE" in caption and "pool 80 conditions, validation 20" in caption and "pool score: 5-fold" in caption
+    finally:
+        plt.close(fig)
+    plain = pareto_figure(frame, pareto_frame(frame, objectives=["cost", "mre"]), None)
+    try:
+        assert plain.caption.get_text().startswith("Not validated")
+        assert not [c for c in plain.axes[0].containers if isinstance(c, ErrorbarContainer)]
+    finally:
+        plt.close(plain)
+
+
+def test_pareto_with_an_empty_front_draws_the_infeasible_trials(tmp_path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    from placement.report.figures import pareto_figure
+
+    rows = [trial(i, attrs(f"crown:accelerometer:1x{i + 1}", 50.0 + 10 * i, 1.0 + i, feasible=False)) for i in range(5)]
+    frame = trials_frame(rows, targets=TARGETS)
+    front = pareto_frame(frame, objectives=["cost", "mre"])
+    assert front.empty
+    fig = pareto_figure(frame, front, None, budget=20.0, title="tiny budget")
+    try:
+        ax = fig.axes[0]
+        assert "no sensor set met the constraints" in ax.get_title()
+        assert "infeasible trials (5)" in [t.get_text() for t in ax.get_legend().get_texts()]
+        assert "front is empty" in fig.caption.get_text()
+    finally:
+        plt.close(fig)
+    assert plot_pareto(frame, front, None, tmp_path / "empty.png", budget=20.0).stat().st_size > 5000
