@@ -88,3 +88,26 @@ def test_heatmap_writes_png_with_one_panel_per_input_and_response(smap, tmp_path
     assert sub.is_file()
     with pytest.raises(DataError, match="not in the table"):
         plot_sensitivity(smap, tmp_path / "bad.png", inputs=["load_N"])
+
+
+def test_heatmap_legend_explains_grey_cells_outlines_and_sub_areas(smap) -> None:
+    import matplotlib.pyplot as plt
+
+    from placement.report.sensitivity import LEGEND_TEXTS, sensitivity_figure
+
+    fig = sensitivity_figure(smap, inputs=["slip_ratio"])
+    try:
+        assert len(fig.legends) == 1
+        texts = [t.get_text() for t in fig.legends[0].get_texts()]
+        assert texts == list(LEGEND_TEXTS)
+        assert any(t.startswith("grey: undefined (NaN)") for t in texts)
+        assert {"A: entry to the contact patch", "B: contact patch", "C: exit from the contact patch"} <= set(texts)
+        # the grey handle is the colour of the undefined (crown A2) cells
+        grey = fig.legends[0].legend_handles[0].get_facecolor()
+        assert np.allclose(grey[:3], [0xD9 / 255] * 3)
+        # the legend sits below every panel, not on top of one
+        fig.canvas.draw()
+        legend_box = fig.legends[0].get_window_extent()
+        assert all(legend_box.y1 <= ax.get_window_extent().y0 for ax in fig.axes[:-1])
+    finally:
+        plt.close(fig)

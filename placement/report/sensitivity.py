@@ -21,7 +21,7 @@ from ..data import default_file_mode, read_csv_table
 from ..errors import DataError
 from ..names import POSITIONS, RESPONSES, SUB_AREAS
 
-__all__ = ["SENSITIVITY_COLUMNS", "write_sensitivity_csv", "read_sensitivity_csv", "plot_sensitivity"]
+__all__ = ["SENSITIVITY_COLUMNS", "LEGEND_TEXTS", "write_sensitivity_csv", "read_sensitivity_csv", "sensitivity_figure", "plot_sensitivity"]
 
 #: Column order of sensitivity.csv.
 SENSITIVITY_COLUMNS: tuple[str, ...] = (
@@ -79,6 +79,18 @@ def read_sensitivity_csv(path: str | os.PathLike) -> pd.DataFrame:
     return read_csv_table(path, SENSITIVITY_COLUMNS, hint="write one with write_sensitivity_csv()")
 
 
+#: The heatmaps' legend: what grey cells, outlines and the sub-area letters mean.
+LEGEND_TEXTS: tuple[str, ...] = (
+    "grey: undefined (NaN), MDRM not defined where the mean response is ≈ 0",
+    "outlined: high class, S ≥ 0.8",
+    "A: entry to the contact patch",
+    "B: contact patch",
+    "C: exit from the contact patch",
+)
+_UNDEFINED_GREY = "#d9d9d9"
+_HIGH_EDGE = "#1f77b4"
+
+
 def _pyplot() -> Any:
     import matplotlib
 
@@ -89,40 +101,28 @@ def _pyplot() -> Any:
     return plt
 
 
-def plot_sensitivity(
+def _legend(fig: Any) -> Any:
+    """The legend under the panels: grey cells, outlined cells, the three sub-areas."""
+    from matplotlib.patches import Patch
+
+    handles = [
+        Patch(facecolor=_UNDEFINED_GREY, edgecolor="0.6"),
+        Patch(facecolor="white", edgecolor=_HIGH_EDGE, linewidth=1.6),
+        *(Patch(facecolor="none", edgecolor="none") for _ in range(3)),
+    ]
+    return fig.legend(handles, list(LEGEND_TEXTS), loc="lower center", ncol=3, fontsize=7.5, frameon=False,
+                      bbox_to_anchor=(0.5, 0.0), handlelength=1.4, columnspacing=1.6)
+
+
+def sensitivity_figure(
     result: Any,
-    path: str | os.PathLike,
     *,
     value: str = "S",
     inputs: Sequence[str] | None = None,
     responses: Sequence[str] | None = None,
     title: str = "",
-) -> Path:
-    """Heatmaps of the sensitivity map: one panel per input (row) and response (column).
-
-    Each panel is the unfolded ground-deformation area as in the paper's Figure 5:
-    the 7 positions (rows, left to right of the tire from top to bottom) × the
-    sub-areas A entry, B contact, C exit (columns), coloured by the index on [0, 1]
-    and annotated with its value; the colour bar marks the paper's class limits
-    0.6 and 0.8, and cells in the high class are outlined.  Undefined cells are grey.
-
-    Parameters
-    ----------
-    result : SensitivityMap or DataFrame
-        A map or its ``to_frame()`` / :func:`read_sensitivity_csv` table.
-    path : path
-        PNG to write.
-    value : {"S", "S_total", "S_additive"}, keyword-only
-        Which index to draw.
-    inputs, responses : sequence of str, optional, keyword-only
-        Subsets and order (default: all inputs; the 9 responses in vocabulary order).
-    title : str, keyword-only
-
-    Returns
-    -------
-    Path
-        ``path``.
-    """
+) -> Any:
+    """The figure of :func:`plot_sensitivity`, open (the caller closes it); same parameters but ``path``."""
     import seaborn as sns
     from matplotlib.patches import Rectangle
 
@@ -141,7 +141,7 @@ def plot_sensitivity(
         len(ins), len(resp), figsize=(1.45 * len(resp) + 1.6, 2.7 * len(ins) + 0.6), squeeze=False, sharex=True, sharey=True
     )
     cmap = sns.color_palette("rocket_r", as_cmap=True).copy()
-    cmap.set_bad("#d9d9d9")
+    cmap.set_bad(_UNDEFINED_GREY)
     for i, name in enumerate(ins):
         part = frame[frame["input"] == name]
         for j, r in enumerate(resp):
@@ -168,22 +168,68 @@ def plot_sensitivity(
             ax.tick_params(which="minor", length=0)
             high = np.argwhere(data >= 0.8)
             for y, x in high:
-                ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, fill=False, edgecolor="#1f77b4", linewidth=1.6))
+                ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, fill=False, edgecolor=_HIGH_EDGE, linewidth=1.6))
             ax.set_xlabel("")
             ax.set_ylabel(name if j == 0 else "")
             ax.set_title(r if i == 0 else "", fontsize=9)
             ax.tick_params(labelsize=7, length=0)
             if j:
                 ax.tick_params(labelleft=False)
-    fig.subplots_adjust(left=0.09, right=0.91, bottom=0.07, top=0.88, wspace=0.08, hspace=0.12)
+    height = fig.get_size_inches()[1]
+    # Room under the panels for the legend (about 0.75 in, whatever the figure's height).
+    fig.subplots_adjust(left=0.09, right=0.91, bottom=0.75 / height + 0.05, top=0.88, wspace=0.08, hspace=0.12)
     cax = fig.add_axes((0.93, 0.15, 0.012, 0.65))
     mappable = plt.cm.ScalarMappable(norm=plt.Normalize(0, 1), cmap=cmap)
     bar = fig.colorbar(mappable, cax=cax, ticks=[0, 0.6, 0.8, 1.0])
     bar.set_label({"S": "first-order S (MDRM)", "S_total": "total effect (MDRM)", "S_additive": "first-order S (additive DRM)"}[value], fontsize=8)
     bar.ax.tick_params(labelsize=7)
+    _legend(fig)
     fig.suptitle(title or "Sensitivity map: positions × sub-areas (A entry, B contact, C exit); outlined: high (S ≥ 0.8)", fontsize=10)
+    return fig
+
+
+def plot_sensitivity(
+    result: Any,
+    path: str | os.PathLike,
+    *,
+    value: str = "S",
+    inputs: Sequence[str] | None = None,
+    responses: Sequence[str] | None = None,
+    title: str = "",
+) -> Path:
+    """Heatmaps of the sensitivity map: one panel per input (row) and response (column).
+
+    Each panel is the unfolded ground-deformation area as in the paper's Figure 5:
+    the 7 positions (rows, left to right of the tire from top to bottom) × the
+    sub-areas A entry, B contact, C exit (columns), coloured by the index on [0, 1]
+    and annotated with its value; the colour bar marks the paper's class limits
+    0.6 and 0.8, and cells in the high class are outlined.  Undefined cells are grey.
+    A legend under the panels explains grey cells, outlines and the sub-areas
+    (:data:`LEGEND_TEXTS`).
+
+    Parameters
+    ----------
+    result : SensitivityMap or DataFrame
+        A map or its ``to_frame()`` / :func:`read_sensitivity_csv` table.
+    path : path
+        PNG to write.
+    value : {"S", "S_total", "S_additive"}, keyword-only
+        Which index to draw.
+    inputs, responses : sequence of str, optional, keyword-only
+        Subsets and order (default: all inputs; the 9 responses in vocabulary order).
+    title : str, keyword-only
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    plt = _pyplot()
+    fig = sensitivity_figure(result, value=value, inputs=inputs, responses=responses, title=title)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    try:
+        fig.savefig(path, dpi=130)
+    finally:
+        plt.close(fig)
     return path
