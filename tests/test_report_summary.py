@@ -106,7 +106,7 @@ def test_validated_summary_recommends_the_cheaper_of_two_overlapping_sets() -> N
     assert "P3 and P4 are within each other's intervals: P3 is cheaper" in md
     # the 50 € band's best set (P2) is clear of P1: no recommendation for it
     assert "P1 and P2" not in md
-    assert "## Best set per budget (validated)" in md
+    assert "## Best configuration per budget (validated)" in md
     assert "| 200 € | P4 | 150 € | 2.20 % [1.80–2.60] |" in md
 
 
@@ -165,8 +165,8 @@ def test_best_per_budget_ranks_by_validated_error() -> None:
 def test_unvalidated_study_says_so_and_keeps_working() -> None:
     md = summary(front(validated=False), baselines(validated=False), validation=None)
     assert "**Not validated**" in md and "pool score" in md
-    assert "[" not in md.split("## Best set per budget")[1].split("##")[0].replace("[A1]", "")  # no intervals claimed
-    assert "## Best set per budget (pool score)" in md
+    assert "[" not in md.split("## Best configuration per budget")[1].split("##")[0].replace("[A1]", "")  # no intervals claimed
+    assert "## Best configuration per budget (pool score)" in md
     assert "not validated" in front_text(front(validated=False), targets=TARGETS)
 
 
@@ -188,7 +188,8 @@ def test_diagnostics_explain_each_count_with_readable_numbers() -> None:
     assert "5,267 MDRM indices" in diag
     assert "in 1 of 6 sets no feature reached the MDRM threshold" in diag
     assert "3 readings clipped" in diag and "in 1 of 6 sets (0 on the front)" in diag
-    # the warnings moved out of the top of the report
+    # the warnings moved out of the top of the report, into the last section
+    assert md.rstrip().split("\n## ")[-1].startswith("Diagnostics")
     assert "Features not found" not in md.split("## Diagnostics")[0]
 
 

@@ -155,7 +155,7 @@ def test_front_text_and_summary_mention_the_essentials() -> None:
         timings={"search": 1.0, "total": 2.0},
         dashboard="optuna-dashboard sqlite:////x/study.db",
     )
-    assert "## Best set per budget (pool score)" in md and "| ≤" not in md
+    assert "## Best configuration per budget (pool score)" in md and "| ≤" not in md
     assert "beaten by P2 (125 €, 0.05 %)" in md
     assert "Table 5" in md and "Fx 9.59 %" in md
     assert "1 repeated a set already evaluated" in md and "1 trial had no usable feature" in md

@@ -113,7 +113,7 @@ def test_baselines_csv_has_the_papers_three_models(tiny_run) -> None:
 def test_summary_and_sensitivity(tiny_run) -> None:
     out, _, _ = tiny_run
     md = (out / "summary.md").read_text()
-    for heading in ("## Best configuration per budget", "## Where the baselines stand", "## What the next euro buys", "## Quality checks", "## Runtime"):
+    for heading in ("## Best configuration per budget", "## Where the baselines stand", "## What the next euro buys", "## Runtime", "## Diagnostics"):
         assert heading in md
     assert f"optuna-dashboard sqlite:///{out.resolve()}/study.db" in md
     sens = pd.read_csv(out / "sensitivity.csv")

@@ -14,17 +14,27 @@ from typing import Any
 _EXPORTS: dict[str, str] = {
     # signals.py: the paper's Figures 9-12 redrawn from the model
     "plot_signals": "signals",
+    "signal_figure": "signals",
+    "select_sweep": "signals",
     # sensitivity.py: sensitivity.csv and the heatmaps of the paper's Figures 7-8
     "write_sensitivity_csv": "sensitivity",
     "read_sensitivity_csv": "sensitivity",
     "plot_sensitivity": "sensitivity",
+    "sensitivity_figure": "sensitivity",
     # tables.py, figures.py, summary.py: the study runner's reports
     "trials_frame": "tables",
     "pareto_frame": "tables",
     "baselines_frame": "tables",
     "non_dominated": "tables",
+    "mark_dominance": "tables",
+    "order_columns": "tables",
+    "features_frame": "tables",
+    "short_names": "tables",
+    "has_validation": "tables",
     "plot_pareto": "figures",
     "plot_position_type_frequency": "figures",
+    "pareto_figure": "figures",
+    "place_labels": "figures",
     "summary_markdown": "summary",
     "front_text": "summary",
 }

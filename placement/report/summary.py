@@ -11,8 +11,8 @@ Sections, in reading order:
    cheaper one recommended;
 4. where the named baselines (the paper's models) stand;
 5. what the next euro buys;
-6. diagnostics: every warning count, said in words with whether it matters;
-7. runtime, files, dashboard.
+6. runtime, files, dashboard;
+7. diagnostics (last): every warning count, said in words with whether it matters.
 
 Every error shown is the *validated* MRE when the tables carry it
 (``mre_validation``, see :mod:`placement.report.tables`); otherwise the pool
@@ -652,7 +652,7 @@ def summary_markdown(
             f"`mre` is the mean over {', '.join(targets)}.",
             "",
             _front_table(front, targets, error),
-            "## Best set per budget" + (" (validated)" if validated else " (pool score)"),
+            "## Best configuration per budget" + (" (validated)" if validated else " (pool score)"),
             "",
             *_budget_section(front, targets, error),
         ]
@@ -660,7 +660,6 @@ def summary_markdown(
     lines += _baselines_section(baselines, front, targets, VALIDATION if has_validation(baselines) else "mre")
     lines += ["## What the next euro buys" + (" (validated)" if validated else ""), ""]
     lines += _steps_section(front, error) if len(front) else ["Nothing: the front is empty (see above).", ""]
-    lines += _diagnostics(trials, front, facts)
     lines += [
         "## Runtime",
         "",
@@ -674,6 +673,7 @@ def summary_markdown(
     ]
     if dashboard:
         lines += ["Open the study in the browser:", "", "```", dashboard, "```", ""]
+    lines += _diagnostics(trials, front, facts)
     return "\n".join(lines)
 
 
