@@ -38,6 +38,7 @@ REPORT_FILES: tuple[str, ...] = (
     "baselines.csv",
     "sensitivity.csv",
     "summary.md",
+    "features.csv",
     "study.yaml",
     "figures/pareto.png",
     "figures/position_type_frequency.png",
@@ -230,7 +231,7 @@ def run_study(
     import optuna
 
     from . import search
-    from .report.tables import baselines_frame, pareto_frame, trial_row, trials_frame
+    from .report.tables import baselines_frame, features_frame, pareto_frame, trial_row, trials_frame
 
     say = log or (lambda _msg: None)
     timings: dict[str, float] = {}
@@ -337,12 +338,25 @@ def run_study(
     base = baselines_frame(rows, pareto, objectives=objectives, reference=_paper_reference(baselines))
 
     notes: list[str] = []
+    validation = None
+    if evaluator.validation.size:
+        validation = {
+            "n_pool": int(evaluator.pool.size),
+            "n_validation": int(evaluator.validation.size),
+            "scheme": _pool_scheme(config),
+            "n_bootstrap": int(config.evaluation.n_bootstrap),
+            "confidence": float(config.evaluation.confidence),
+        }
     tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
     try:
         (tmp / "figures").mkdir()
         trials.to_csv(tmp / "trials.csv", index=False, float_format="%.6g")
         pareto.to_csv(tmp / "pareto.csv", index=False, float_format="%.6g")
         base.to_csv(tmp / "baselines.csv", index=False, float_format="%.6g")
+        # The selected features of the front and the baselines, apart from the numbers.
+        pd.concat(
+            [features_frame(pareto, targets=config.targets), features_frame(base, targets=config.targets)], ignore_index=True
+        ).to_csv(tmp / "features.csv", index=False)
         from .report.sensitivity import write_sensitivity_csv
 
         write_sensitivity_csv(smap, tmp / "sensitivity.csv")
@@ -352,7 +366,7 @@ def run_study(
             encoding="utf-8",
         )
         if config.report.figures:
-            _figures(config, trials, pareto, base, smap, signals, tmp / "figures", notes, debug=debug)
+            _figures(config, trials, pareto, base, smap, signals, tmp / "figures", notes, debug=debug, validation=validation)
         dashboard = None
         if storage_url != "memory":
             dashboard = f"optuna-dashboard {storage_url}"
@@ -368,14 +382,11 @@ def run_study(
             "sensitivity_undefined": int(getattr(smap.result, "n_undefined", 0)) + int(indices.isna().to_numpy().sum() if indices is not None else 0),
             "sensitivity_warnings": n_sens_warnings,
             "storage": storage_url,
-            "validation": {
-                "n_pool": int(evaluator.pool.size),
-                "n_validation": int(evaluator.validation.size),
-                "scheme": _pool_scheme(config),
-                "n_bootstrap": int(config.evaluation.n_bootstrap),
-                "confidence": float(config.evaluation.confidence),
-            },
+            "validation": validation,
             "windows": config.features.windows,
+            "data_source": config.data.source,
+            "max_mre": config.search.max_mre,
+            "threshold": config.sensitivity.threshold,
         }
         text = summary_markdown(
             name=config.name,
@@ -420,6 +431,7 @@ def _figures(
     notes: list[str],
     *,
     debug: bool,
+    validation: Mapping[str, Any] | None = None,
 ) -> None:
     """Every figure; one that fails is noted (and raised with ``debug``), the rest still drawn."""
     from .report.figures import plot_pareto, plot_position_type_frequency
@@ -433,7 +445,7 @@ def _figures(
             notes.append(f"figure {what} not drawn: {exc.__class__.__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
             traceback.clear_frames(exc.__traceback__)
 
-    attempt("pareto", lambda: plot_pareto(trials, pareto, baselines, folder / "pareto.png", budget=config.search.budget, title=f"{config.name}: cost against error"))
+    attempt("pareto", lambda: plot_pareto(trials, pareto, baselines, folder / "pareto.png", budget=config.search.budget, title=f"{config.name}: cost against error", validation=validation))
     attempt(
         "position_type_frequency",
         lambda: plot_position_type_frequency(pareto, folder / "position_type_frequency.png", types=config.space.types, positions=config.space.positions),

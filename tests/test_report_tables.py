@@ -75,7 +75,10 @@ def test_trial_row_columns_and_derived_counts() -> None:
 def test_trials_frame_has_one_row_per_trial() -> None:
     frame = trials_frame(TRIALS, targets=TARGETS)
     assert list(frame["number"]) == list(range(7))
-    assert list(frame.columns[:5]) == ["number", "state", "cost", "mre", "mre_Fx"]
+    # reading order: the validated error (and its interval) first, then the search's own score
+    assert list(frame.columns[:6]) == ["number", "state", "cost", "mre_validation", "mre_validation_lo", "mre_validation_hi"]
+    cols = list(frame.columns)
+    assert cols.index("mre") < cols.index("mre_Fx") and cols.index("mre_validation_hi") < cols.index("mre")
     assert frame.loc[3, "duplicate_of"] == 0 and pd.isna(frame.loc[0, "duplicate_of"])
     assert frame.loc[5, "state"] == "FAIL" and not frame.loc[5, "feasible"]
 
