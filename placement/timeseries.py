@@ -57,11 +57,14 @@ grid of :func:`placement.tire.geometry.angle_grid`).
   dip of crown A1, where the radial acceleration falls from Ω²R to ≈ 0; ``"peak"`` for a
   channel whose once-per-revolution feature is a maximum), every extremum whose
   prominence exceeds a quarter of the channel's local range (max − min over a centred
-  1 s window, so that logs at very different speeds work) is one passage; its time is the
+  1 s window, so that logs at very different speeds work) and that lies within a tenth
+  of that range of the local extreme is one passage; its time is the
   midpoint of the feature at half its prominence, interpolated between samples.  The
   contact centre is taken to lie ``passage_offset_deg`` after that midpoint (0 for a
   symmetric dip).  The window must be longer than the slowest revolution (8 km/h for a
-  0.3 m radius).
+  0.3 m radius).  In a fast speed ramp the top of a slow revolution may pass for a dip
+  next to fast ones; the interval check above then drops those revolutions, which a ramp
+  would not make a condition of anyway.
 
 Steady conditions: the grouping rule
 ------------------------------------
@@ -151,9 +154,10 @@ _RB_M = 0.3035
 
 # A time step longer than this multiple of the median step is a gap in the log.
 _GAP_FACTOR = 1.5
-# Passage detection: prominence threshold as a share of the local range, and the window
-# of that range (s); see the module docstring.
+# Passage detection: least prominence and greatest distance from the local extreme, as
+# shares of the local range, and the window of that range (s); see the module docstring.
 _PASSAGE_SHARE = 0.25
+_PASSAGE_DEPTH = 0.1
 _PASSAGE_WINDOW_S = 1.0
 # Accepted passage interval relative to the median of the five around it.
 _INTERVAL_RANGE = (0.7, 1.4)
@@ -276,7 +280,15 @@ def _read_mdf(path: Path, names: list[str], time: str) -> pd.DataFrame:
     for name, sig in series.items():
         stamps, samples = sig.timestamps.astype(float), np.asarray(sig.samples, dtype=float)
         same = len(stamps) == len(base) and np.array_equal(stamps, base)
-        out[name] = samples if same else np.interp(base, stamps, samples, left=np.nan, right=np.nan)
+        if same:
+            out[name] = samples
+            continue
+        # Hold the end values for one step of the slower raster (its last sample may
+        # precede the fast raster's last by up to a step); beyond that it is unknown.
+        held = np.interp(base, stamps, samples)
+        step = float(np.median(np.diff(stamps))) if stamps.size > 1 else 0.0
+        held[(base < stamps[0] - step) | (base > stamps[-1] + step)] = np.nan
+        out[name] = held
     return pd.DataFrame(out)
 
 
@@ -373,8 +385,11 @@ def detect_passages(time: np.ndarray, x: np.ndarray, *, polarity: Literal["dip",
         y[~finite] = np.nanmedian(y)
     dt = float(np.median(np.diff(time)))
     width = max(3, int(round(_PASSAGE_WINDOW_S / dt)))
-    local = maximum_filter1d(y, width, mode="nearest") - minimum_filter1d(y, width, mode="nearest")
-    peaks, props = find_peaks(y, prominence=_PASSAGE_SHARE * local)
+    top = maximum_filter1d(y, width, mode="nearest")
+    local = top - minimum_filter1d(y, width, mode="nearest")
+    # Prominent *and* near the extreme: the crown A1 dip reaches ≈ 0 while the top of
+    # the wheel, also prominent against the deep troughs beside the dip, stays near Ω²R.
+    peaks, props = find_peaks(y, height=top - _PASSAGE_DEPTH * local, prominence=_PASSAGE_SHARE * local)
     if peaks.size == 0:
         return np.empty(0)
     _, _, left, right = peak_widths(y, peaks, rel_height=0.5, prominence_data=(props["prominences"], props["left_bases"], props["right_bases"]))

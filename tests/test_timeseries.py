@@ -32,7 +32,7 @@ ENCODER_JITTER_DEG = 0.05
 NOISE_SHARE = 0.002  # sensor noise σ as a share of the channel's peak-to-peak
 HUB_NOISE_N = 20.0
 POSITIONS = ("sidewall_l", "crown", "shoulder_r")
-RESPONSES = ("A1", "A2", "A3", "U2", "LE2")
+RESPONSES = ("A1", "A2", "A3", "LE2", "U2")  # vocabulary order, as Signals keeps them
 CONDITIONS = pd.DataFrame(
     {
         "speed_kmh": [40.0, 70.0, 70.0, 70.0],
@@ -160,8 +160,10 @@ def test_conditions_and_revolutions_are_found(result: TimeSeriesResult) -> None:
     # No condition is formed inside the ramp or the transitions: every kept segment's
     # revolutions are played at one steady condition.
     assert result.segments["kept"].sum() == 4
-    assert not result.revolutions.loc[DROPPED - 1, "complete"] or result.revolutions.loc[DROPPED - 1, "condition"] == 2
-    assert not result.revolutions.loc[DROPPED, "complete"]
+    # The first played revolution is cut short by the log's start and not listed.
+    revs = result.revolutions.set_index("revolution")
+    assert not revs.loc[DROPPED - 1, "complete"]
+    assert revs.loc[[DROPPED - 2, DROPPED], "condition"].tolist() == [2, 2]
 
 
 def test_conditions_match_the_played_ones(result: TimeSeriesResult, log: SyntheticLog) -> None:
