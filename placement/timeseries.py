@@ -31,9 +31,9 @@ and ``friction`` dimensionless).
   :data:`placement.names.RATED_CONDITIONS`, and are listed in ``meta["defaulted"]``.
 * **Wheel angle**: either an encoder channel (``encoder=``, in ``encoder_unit`` "deg" or
   "rad", wrapped to one turn or unwrapped, counting in either direction: it is unwrapped,
-  turned to increase, and smoothed with a Savitzky–Golay filter of order 2 about one
-  revolution long, which is exact for constant acceleration and averages encoder jitter
-  and quantisation), or none, in which case the angle comes from the *contact passages*
+  turned to increase, and smoothed with a Savitzky–Golay filter of order 2 a quarter
+  revolution long (``encoder_smoothing_rev``), which is exact for constant acceleration
+  and averages encoder jitter and quantisation), or none, in which case the angle comes from the *contact passages*
   seen on one channel (``passage=``, default ``crown.A1``).
 
 Angle origin
@@ -49,7 +49,9 @@ grid of :func:`placement.tire.geometry.angle_grid`).
   estimated as the circular mean, over all passages in the log, of the encoder reading at
   the detected passages.
 * Without an encoder: each passage gets ``φ = 2πk`` and the angle between passages is
-  interpolated linearly in time (constant spin within one revolution).  A revolution is
+  interpolated in time by a cubic spline through the passages (the same as a straight
+  line at steady spin, and exact when the spin changes steadily, so the revolutions
+  beside a ramp stay aligned).  A revolution is
   used only if both passage intervals it spans are free of time gaps and lie within
   0.7–1.4 × the median of the five intervals around them (a missed or a spurious passage
   breaks that).
@@ -315,7 +317,9 @@ def _blocks(breaks: np.ndarray) -> list[slice]:
     return [slice(int(a), int(b)) for a, b in zip(starts, stops)]
 
 
-def encoder_angle(time: np.ndarray, raw: np.ndarray, *, unit: Literal["deg", "rad"] = "deg") -> np.ndarray:
+def encoder_angle(
+    time: np.ndarray, raw: np.ndarray, *, unit: Literal["deg", "rad"] = "deg", smoothing_rev: float = 0.25
+) -> np.ndarray:
     """Unwrapped, increasing, smoothed wheel angle from an encoder channel.
 
     Parameters
@@ -325,6 +329,11 @@ def encoder_angle(time: np.ndarray, raw: np.ndarray, *, unit: Literal["deg", "ra
     raw : ndarray, shape (n,)
         Encoder reading in ``unit``, wrapped to one turn or unwrapped, either direction.
     unit : {"deg", "rad"}, keyword-only
+    smoothing_rev : float, keyword-only
+        Length of the Savitzky–Golay window (order 2) in revolutions; 0 for none.  Longer
+        averages more jitter (σ / √samples) but bends the angle where the spin changes
+        abruptly (a ramp's start and end); a quarter revolution keeps that bend out of
+        the next revolution's contact patch.
 
     Returns
     -------
@@ -343,14 +352,13 @@ def encoder_angle(time: np.ndarray, raw: np.ndarray, *, unit: Literal["deg", "ra
     for i, block in enumerate(blocks):
         seg = phi[block]
         n = seg.size
-        if n >= 5:
-            # About one revolution of samples: long enough to average the jitter of
-            # the whole turn, and exact for constant acceleration (order 2).
-            step = np.median(np.diff(seg))
-            per_rev = int(2 * np.pi / step) if step > 0 else n
-            window = min(max(per_rev, 5), n if n % 2 else n - 1)
-            window += 1 - window % 2
-            seg = savgol_filter(seg, window, 2, mode="interp") if window > 2 else seg
+        step = np.median(np.diff(seg)) if n > 1 else 0.0
+        window = int(smoothing_rev * 2 * np.pi / step) if step > 0 else 0
+        window = min(window, n if n % 2 else n - 1)
+        window -= 1 - window % 2  # odd
+        if window >= 5:
+            # Order 2 is exact for constant angular acceleration.
+            seg = savgol_filter(seg, window, 2, mode="interp")
         if i > 0:
             prev = out[blocks[i - 1]]
             k = max(2, min(50, prev.size // 10))
@@ -409,7 +417,9 @@ def passage_angle(time: np.ndarray, passages: np.ndarray) -> tuple[np.ndarray, n
     Returns
     -------
     angle : ndarray, shape (n,)
-        rad; extrapolated linearly outside the first and last passage.
+        rad; a cubic spline through the passages within each run of sound intervals,
+        straight lines across unsound ones, extrapolated linearly outside the first and
+        last passage.
     sound : ndarray of bool, shape (m − 1,)
         Interval k (passage k to k + 1) holds no gap in the log and lasts 0.7–1.4 × the
         median of the five intervals around it.
@@ -426,6 +436,15 @@ def passage_angle(time: np.ndarray, passages: np.ndarray) -> tuple[np.ndarray, n
         inside = (which >= 0) & (which < intervals.size)
         sound[which[inside]] = False
     angle = np.interp(time, passages, k)
+    # Within each run of sound intervals a cubic spline through the passages replaces the
+    # straight lines: the same where the spin is steady, and exact for a steadily
+    # changing spin, which keeps the revolutions beside a ramp aligned.
+    breaks = np.flatnonzero(~sound)
+    for first, last in zip(np.r_[0, breaks + 1], np.r_[breaks, intervals.size]):
+        if last - first >= 2:
+            run = slice(int(first), int(last) + 1)
+            inside = (time >= passages[run][0]) & (time <= passages[run][-1])
+            angle[inside] = CubicSpline(passages[run], k[run])(time[inside])
     # Linear extrapolation at the ends with the first and last interval's spin.
     if passages.size >= 2:
         before, after = time < passages[0], time > passages[-1]
@@ -580,6 +599,7 @@ def read_time_series(
     encoder: str | None = None,
     encoder_unit: Literal["deg", "rad"] = "deg",
     encoder_offset_deg: float | None = None,
+    encoder_smoothing_rev: float = 0.25,
     passage: str = "crown.A1",
     passage_polarity: Literal["dip", "peak"] = "dip",
     passage_offset_deg: float = 0.0,
@@ -613,6 +633,8 @@ def read_time_series(
     encoder_offset_deg : float, keyword-only
         Encoder reading (deg) at which the sensors pass the contact centre; None to
         estimate it from the passages.
+    encoder_smoothing_rev : float, keyword-only
+        Window of the encoder smoothing in revolutions (see :func:`encoder_angle`).
     passage : str, keyword-only
         Channel whose once-per-revolution feature marks the passage: a key of
         ``channels`` or a log channel name.
@@ -691,7 +713,7 @@ def read_time_series(
     origin: dict[str, object]
     sound_rev: np.ndarray | None = None
     if encoder:
-        phi = encoder_angle(t, frame[encoder].to_numpy(), unit=encoder_unit)
+        phi = encoder_angle(t, frame[encoder].to_numpy(), unit=encoder_unit, smoothing_rev=encoder_smoothing_rev)
         if encoder_offset_deg is None:
             passages = detect_passages(t, frame[passage_name].to_numpy(), polarity=passage_polarity)
             if passages.size == 0:

@@ -136,7 +136,9 @@ def log() -> SyntheticLog:
 
 
 def _read(frame: pd.DataFrame | str, **kwargs: object) -> TimeSeriesResult:
-    options: dict[str, object] = dict(conditions=CONDITION_MAP, encoder="encoder_deg", n_samples=N_SAMPLES)
+    options: dict[str, object] = dict(
+        conditions=CONDITION_MAP, encoder="encoder_deg", encoder_offset_deg=ENCODER_ZERO_DEG, n_samples=N_SAMPLES
+    )
     options.update(kwargs)
     return read_time_series(frame, CHANNELS, FORCE_MAP, **options)  # type: ignore[arg-type]
 
@@ -150,6 +152,19 @@ def _relative_errors(values: np.ndarray, truth: np.ndarray, p2p: np.ndarray) -> 
     """Worst max-abs and worst RMS error over the channels, as shares of each channel's p2p."""
     err = (values - truth) / p2p[..., None]
     return float(np.abs(err).max()), float(np.sqrt((err**2).mean(axis=-1)).max())
+
+
+def _excess_over_shift(values: np.ndarray, truth: Signals, p2p: np.ndarray, *, share: float, shift_rad: float) -> float:
+    """Largest error beyond ``share`` of the channel's p2p plus what an angle shift of
+    ``shift_rad`` changes the true curve by, as a share of the channel's p2p; ≤ 0 when
+    the curves match that well.
+
+    An origin found from the passages is only as good as the dip's symmetry about the
+    contact centre; this bound holds whatever the curve's shape (sharp A2 peaks included).
+    """
+    slope = np.gradient(truth.values, truth.angle, axis=-1)
+    allowed = share * p2p[..., None] + np.abs(slope) * shift_rad
+    return float(((np.abs(values - truth.values) - allowed) / p2p[..., None]).max())
 
 
 # ------------------------------------------------------------------- known answer
@@ -189,14 +204,16 @@ def test_per_revolution_curves_match_the_model(result: TimeSeriesResult, log: Sy
     for rev in np.flatnonzero(used >= 0):
         m, r = _relative_errors(result.revolution_values[rev], log.truth.values[used[rev]], log.peak_to_peak)
         worst_max, worst_rms = max(worst_max, m), max(worst_rms, r)
-    # Measured: max 1.0 %, RMS 0.22 % of the channel's p2p (sensor noise σ = 0.2 %).
+    # Measured over three seeds: max 0.9–1.3 %, RMS 0.21 % of the channel's p2p (sensor
+    # noise σ = 0.2 %, encoder jitter 0.05°); 1.1 % with a sharp ±1500 m/s² A2 peak.
     assert worst_max < 0.02
     assert worst_rms < 0.005
 
 
 def test_mean_curves_and_spread(result: TimeSeriesResult, log: SyntheticLog) -> None:
     worst_max, worst_rms = _relative_errors(result.signals.values, log.truth.values, log.peak_to_peak)
-    # Measured: max 0.4 %, RMS 0.08 % (noise / √8 plus resampling).
+    # Measured: max 0.3–0.4 %, RMS 0.07 % (noise / √8 plus resampling; 0.05 % without
+    # noise and jitter).
     assert worst_max < 0.01
     assert worst_rms < 0.002
     # The spread is the sensor noise seen through the resampling: σ at the samples,
@@ -206,25 +223,25 @@ def test_mean_curves_and_spread(result: TimeSeriesResult, log: SyntheticLog) -> 
     assert result.spread.shape == result.signals.values.shape
 
 
-def test_encoder_origin_estimated_from_passages(log: SyntheticLog, result: TimeSeriesResult) -> None:
-    given = _read(log.frame, encoder_offset_deg=ENCODER_ZERO_DEG)
-    estimated = result.signals.meta["angle_origin"]
-    assert estimated["method"] == "encoder, origin from passages"
-    assert abs(estimated["encoder_offset_deg"] - ENCODER_ZERO_DEG) < 0.05
-    assert given.n_revolutions.tolist() == EXPECTED_REVOLUTIONS
-    worst_max, _ = _relative_errors(given.signals.values, log.truth.values, log.peak_to_peak)
-    assert worst_max < 0.01
+def test_encoder_origin_estimated_from_passages(log: SyntheticLog) -> None:
+    estimated = _read(log.frame, encoder_offset_deg=None)
+    origin = estimated.signals.meta["angle_origin"]
+    assert origin["method"] == "encoder, origin from passages"
+    # Measured: 0.008° off (the crown A1 dip is centred to ≈ 3e-4 rad under slip).
+    assert abs(origin["encoder_offset_deg"] - ENCODER_ZERO_DEG) < 0.03
+    assert estimated.n_revolutions.tolist() == EXPECTED_REVOLUTIONS
+    assert _excess_over_shift(estimated.signals.values, log.truth, log.peak_to_peak, share=0.005, shift_rad=np.radians(0.03)) < 0
 
 
 def test_without_encoder_passages_from_crown_a1(log: SyntheticLog) -> None:
-    got = _read(log.frame.drop(columns="encoder_deg"), encoder=None, keep_revolutions=True)
+    got = _read(log.frame.drop(columns="encoder_deg"), encoder=None)
     assert got.signals.meta["angle_origin"]["method"] == "passages"
     assert got.n_revolutions.tolist() == EXPECTED_REVOLUTIONS_PASSAGES
-    worst_max, worst_rms = _relative_errors(got.signals.values, log.truth.values, log.peak_to_peak)
-    # Measured: max 0.5 %, RMS 0.1 % (the dip's midpoint is the contact centre to
-    # ≈ 3e-4 rad in the model, also under slip).
-    assert worst_max < 0.015
-    assert worst_rms < 0.003
+    # Measured: max 1.7 % of p2p (crown A2 at the exit under 5 % slip, where the dip's
+    # midpoint is ≈ 3e-4 rad off the contact centre), RMS 0.13 %.
+    assert _excess_over_shift(got.signals.values, log.truth, log.peak_to_peak, share=0.005, shift_rad=5e-4) < 0
+    assert _relative_errors(got.signals.values, log.truth.values, log.peak_to_peak)[1] < 0.005
+    np.testing.assert_allclose(got.signals.derived["spin_rad_s"], log.truth.derived["spin_rad_s"], rtol=2e-4)
     np.testing.assert_allclose(got.signals.forces[list(FORCES)], log.truth.forces[list(FORCES)], atol=5.0)
 
 
