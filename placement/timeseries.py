@@ -161,6 +161,9 @@ _GAP_FACTOR = 1.5
 _PASSAGE_SHARE = 0.25
 _PASSAGE_DEPTH = 0.1
 _PASSAGE_WINDOW_S = 1.0
+# Samples of the local interpolation polynomial (6: quintic, 0.05 % of p2p on the
+# model's curves at 15 kHz and 70 km/h; 4, cubic, gives 0.16 %).
+_STENCIL = 6
 # Accepted passage interval relative to the median of the five around it.
 _INTERVAL_RANGE = (0.7, 1.4)
 
@@ -454,6 +457,29 @@ def passage_angle(time: np.ndarray, passages: np.ndarray) -> tuple[np.ndarray, n
 
 
 # --------------------------------------------------------------------------- cutting
+def _local_lagrange(x: np.ndarray, y: np.ndarray, targets: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """Local Lagrange interpolation of ``y`` (n, n_ch) at ``targets`` (m,), rows ``lo:hi``.
+
+    A polynomial through the :data:`_STENCIL` samples around each target, all within
+    one contiguous block: exact to high order for a signal sampled a few times per grid
+    step, and it touches only the samples next to the grid points (a global spline over
+    a long log costs far more).  Returns shape (m, n_ch).
+    """
+    half = _STENCIL // 2
+    j = np.searchsorted(x, targets, side="right") - half  # first point of the stencil
+    j = np.clip(j, lo, hi - _STENCIL)
+    xs = x[j[:, None] + np.arange(_STENCIL)]  # (m, stencil)
+    d = targets[:, None] - xs
+    out = np.zeros((targets.size, y.shape[1]))
+    for i in range(_STENCIL):
+        w = np.ones(targets.size)
+        for k in range(_STENCIL):
+            if k != i:
+                w *= d[:, k] / (xs[:, i] - xs[:, k])
+        out += w[:, None] * y[j + i]
+    return out
+
+
 def _cut(
     time: np.ndarray,
     phi: np.ndarray,
@@ -482,11 +508,11 @@ def _cut(
     out = np.full((n_rev, curves.shape[1], grid.size), np.nan)
     for block in _blocks(breaks):
         mine = np.flatnonzero(complete & (safe0 >= block.start) & (safe1 < block.stop))
-        if mine.size == 0:
+        if mine.size == 0 or block.stop - block.start < _STENCIL:
             continue
-        spline = CubicSpline(phi[block], curves[block], axis=0)
-        targets = centres[mine, None] + grid[None, :]
-        out[mine] = np.moveaxis(spline(targets), -1, 1)
+        targets = (centres[mine, None] + grid[None, :]).ravel()
+        at = _local_lagrange(phi, curves, targets, block.start, block.stop)
+        out[mine] = at.reshape(mine.size, grid.size, -1).transpose(0, 2, 1)
     csum = np.vstack([np.zeros((1, scalars.shape[1])), np.cumsum(scalars, axis=0)])
     count = np.maximum(i1 - i0, 1)[:, None]
     means = (csum[np.clip(i1, 0, phi.size)] - csum[np.clip(i0, 0, phi.size)]) / count
