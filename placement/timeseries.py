@@ -775,7 +775,7 @@ def read_time_series(
 
     grid = -np.pi + 2 * np.pi * np.arange(n_samples) / n_samples
     curves, means, t_lo, t_hi, complete = _cut(
-        t, phi, frame[sensor_names].to_numpy(), frame[scalar_names].to_numpy(), breaks, centres, grid
+        t, phi, np.ascontiguousarray(frame[sensor_names].to_numpy()), frame[scalar_names].to_numpy(), breaks, centres, grid
     )
     if sound_rev is not None:
         complete &= sound_rev
