@@ -698,6 +698,13 @@ def read_time_series(
         raise DataError(f"read_time_series: n_samples must be an integer >= 16, got {n_samples!r}")
     if isinstance(min_revolutions, bool) or not isinstance(min_revolutions, (int, np.integer)) or min_revolutions < 2:
         raise DataError(f"read_time_series: min_revolutions must be an integer >= 2 (the spread needs two), got {min_revolutions!r}")
+    for option, value, allowed in (
+        ("encoder_unit", encoder_unit, ("deg", "rad")),
+        ("passage_polarity", passage_polarity, ("dip", "peak")),
+        ("nan_policy", nan_policy, ("raise", "drop")),
+    ):
+        if value not in allowed:
+            raise DataError(f"read_time_series: {option} must be one of {list(allowed)}, got {value!r}")
     positions, responses, sensor_map = _parse_channels(channels)
     conditions = dict(conditions or {})
     unknown = [k for k in conditions if k not in CONDITION_COLUMNS] + [k for k in forces if k not in FORCES]

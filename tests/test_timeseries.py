@@ -363,3 +363,8 @@ def test_unknown_channel_key(log: SyntheticLog) -> None:
 def test_unmapped_force(log: SyntheticLog) -> None:
     with pytest.raises(DataError, match=r"forces: Fy is not mapped"):
         read_time_series(log.frame, CHANNELS, {"Fx": "hub_fx", "Fz": "hub_fz"})
+
+
+def test_bad_option_value(log: SyntheticLog) -> None:
+    with pytest.raises(DataError, match=r"encoder_unit must be one of \['deg', 'rad'\], got 'grad'"):
+        _read(log.frame, encoder_unit="grad")
