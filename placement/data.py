@@ -40,16 +40,23 @@ post-processor or rig logger can write:
 
 from __future__ import annotations
 
+import csv
+import gzip
 import json
 import os
+import sys
 import tempfile
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Mapping
+from typing import Iterable, Iterator, Mapping
 
 import numpy as np
 import pandas as pd
+from tqdm.auto import tqdm
 
+from . import importing
 from .errors import DataError
 from .names import (
     CONDITION_COLUMNS,
@@ -280,50 +287,152 @@ def default_file_mode() -> int:
     return 0o666 & ~umask
 
 
+#: Arrays of a dataset archive, written by :meth:`Signals.save`.
+_DATASET_ARRAYS: tuple[str, ...] = ("header", "values", "angle", "conditions", "forces", "derived", "positions", "responses")
+
+# Errors the readers of numpy, zipfile, gzip and pandas raise on a damaged or foreign
+# file; each becomes one DataError line naming the file.
+_FILE_ERRORS: tuple[type[BaseException], ...] = (
+    OSError,
+    ValueError,
+    KeyError,
+    EOFError,
+    zipfile.BadZipFile,
+    zlib.error,
+    csv.Error,
+    UnicodeError,
+    MemoryError,
+    OverflowError,
+    IndexError,
+    TypeError,
+)
+
+
+def _one_line(exc: BaseException) -> str:
+    """An exception as one short line (pandas and numpy messages may span several)."""
+    text = str(exc).strip().splitlines()
+    line = text[0].strip() if text else ""
+    if "allow_pickle" in line or "pickle" in line.lower():
+        # numpy's advice to set allow_pickle is the wrong fix for a dataset: never run pickles
+        return "holds pickled Python objects, which placement never loads"
+    return f"{exc.__class__.__name__}: {line}" if line else exc.__class__.__name__
+
+
+def _dataset_error(path: Path, what: str) -> DataError:
+    return DataError(f"{path}: {what}; write datasets with Signals.save() or `placement import`")
+
+
+def _check_array(path: Path, name: str, array: np.ndarray, *, kind: str, ndim: int, width: int | None = None) -> None:
+    """A dataset array must have the dtype kind (``"f"`` real float, ``"U"`` text) and shape Signals.save writes."""
+    if array.dtype.kind != kind or (kind == "f" and array.dtype.itemsize not in (4, 8)):
+        want = "real float32 or float64" if kind == "f" else "text"
+        raise _dataset_error(path, f"array {name!r} has dtype {array.dtype}, expected {want}")
+    if array.ndim != ndim or (width is not None and array.shape[1] != width):
+        want = f"{ndim} axes" + (f" with {width} columns" if width is not None else "")
+        raise _dataset_error(path, f"array {name!r} has shape {array.shape}, expected {want}")
+
+
+def _check_finite(path: Path, name: str, table: np.ndarray, columns: tuple[str, ...], *, allow_nan: bool = False) -> None:
+    bad = np.isinf(table) if allow_nan else ~np.isfinite(table)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        what = "an infinite" if allow_nan else "a NaN or infinite"
+        raise _dataset_error(path, f"{name} column {columns[col]} has {what} value at condition row {row}")
+
+
+def _read_archive(path: Path) -> dict[str, np.ndarray]:
+    """Every array of a dataset archive, read without pickles; DataError for anything else."""
+    if path.stat().st_size == 0:
+        raise _dataset_error(path, "unreadable dataset (empty file)")
+    try:
+        archive = np.load(path, allow_pickle=False)
+    except _FILE_ERRORS as exc:
+        # numpy falls back to unpickling any file without the zip or .npy magic: its
+        # "allow_pickle" advice means "not a NumPy file", never "unpickle it"
+        reason = _one_line(exc)
+        reason = "not a NumPy .npz archive" if "pickle" in reason else reason
+        raise _dataset_error(path, f"unreadable dataset ({reason})") from None
+    if not isinstance(archive, np.lib.npyio.NpzFile):
+        raise _dataset_error(path, "unreadable dataset (a single NumPy array, not a .npz archive)")
+    with archive:
+        if "header" not in archive.files:
+            raise _dataset_error(path, "not a placement dataset (no 'placement.signals' header)")
+        missing = [name for name in _DATASET_ARRAYS if name not in archive.files]
+        if missing:
+            raise _dataset_error(path, f"not a complete placement dataset (missing arrays {missing})")
+        try:
+            return {name: archive[name] for name in _DATASET_ARRAYS}
+        except _FILE_ERRORS as exc:
+            raise _dataset_error(path, f"unreadable dataset (damaged or truncated: {_one_line(exc)})") from None
+
+
+def _read_header(path: Path, header: np.ndarray) -> dict:
+    if header.dtype.kind != "U" or header.ndim != 0:
+        raise _dataset_error(path, "not a placement dataset (the header is not a text string)")
+    try:
+        parsed = json.loads(str(header))
+    except ValueError:
+        parsed = None
+    if not isinstance(parsed, dict) or parsed.get("format") != "placement.signals":
+        raise _dataset_error(path, "not a placement dataset (no 'placement.signals' header)")
+    if parsed.get("version") != FORMAT_VERSION:
+        raise DataError(f"{path}: dataset format version {parsed.get('version')}, this placement reads {FORMAT_VERSION}")
+    meta = parsed.get("meta", {})
+    return meta if isinstance(meta, dict) else {"meta": meta}
+
+
 def load_dataset(path: str | os.PathLike) -> Signals:
     """Read a dataset written by :meth:`Signals.save`.
 
     Raises
     ------
     DataError
-        The file is missing, unreadable, not a ``placement`` dataset, or has a
-        NaN or infinite signal value.
+        One line naming the file: missing, empty, truncated or damaged, not a
+        ``placement`` dataset (foreign archive, a bare array, pickled objects,
+        missing arrays), arrays of the wrong dtype (complex, integer, text) or
+        shape, a NaN or infinite signal, angle, condition or force.
     """
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such dataset file; write one with Signals.save() or import CSV with read_long_csv()")
+    arrays = _read_archive(path)
+    meta = _read_header(path, arrays["header"])
+    values = arrays["values"]
+    _check_array(path, "values", values, kind="f", ndim=4)
+    _check_array(path, "angle", arrays["angle"], kind="f", ndim=1)
+    for name, columns in (("conditions", CONDITION_COLUMNS), ("forces", FORCES), ("derived", DERIVED_COLUMNS)):
+        _check_array(path, name, arrays[name], kind="f", ndim=2, width=len(columns))
+    for name in ("positions", "responses"):
+        _check_array(path, name, arrays[name], kind="U", ndim=1)
+    positions, responses = arrays["positions"], arrays["responses"]
+    # A NaN sample would silently turn into undefined features downstream; the
+    # file is user input, so name where it is (read_long_csv does the same).
+    bad = ~np.isfinite(values)
+    if bad.any():
+        row, ip, ir, _ = np.argwhere(bad)[0]
+        where = f"{positions[ip]} {responses[ir]}" if ip < len(positions) and ir < len(responses) else f"[{ip}, {ir}]"
+        raise DataError(
+            f"{path}: signal {where} has a NaN or infinite value at condition row {row} "
+            f"({int(bad.sum())} in all); fill or drop those conditions before Signals.save()"
+        )
+    if not np.isfinite(arrays["angle"]).all():
+        raise _dataset_error(path, "the angle grid has a NaN or infinite value")
+    _check_finite(path, "conditions", arrays["conditions"], CONDITION_COLUMNS)
+    _check_finite(path, "forces", arrays["forces"], FORCES)
+    _check_finite(path, "derived", arrays["derived"], DERIVED_COLUMNS, allow_nan=True)  # unknown lengths are NaN
     try:
-        with np.load(path, allow_pickle=False) as archive:
-            header = json.loads(str(archive["header"]))
-            if header.get("format") != "placement.signals":
-                raise DataError(f"{path}: not a placement dataset (no 'placement.signals' header)")
-            if header.get("version") != FORMAT_VERSION:
-                raise DataError(f"{path}: dataset format version {header.get('version')}, this placement reads {FORMAT_VERSION}")
-            values = archive["values"]
-            # A NaN sample would silently turn into undefined features downstream; the
-            # file is user input, so name where it is (read_long_csv does the same).
-            bad = ~np.isfinite(values)
-            if values.ndim == 4 and bad.any():
-                row, ip, ir, _ = np.argwhere(bad)[0]
-                positions, responses = archive["positions"], archive["responses"]
-                raise DataError(
-                    f"{path}: signal {positions[ip]} {responses[ir]} has a NaN or infinite value at condition row {row} "
-                    f"({int(bad.sum())} in all); fill or drop those conditions before Signals.save()"
-                )
-            return Signals(
-                values=values,
-                angle=archive["angle"],
-                conditions=pd.DataFrame(archive["conditions"], columns=list(CONDITION_COLUMNS)),
-                forces=pd.DataFrame(archive["forces"], columns=list(FORCES)),
-                derived=pd.DataFrame(archive["derived"], columns=list(DERIVED_COLUMNS)),
-                positions=tuple(str(p) for p in archive["positions"]),
-                responses=tuple(str(r) for r in archive["responses"]),
-                meta=header.get("meta", {}),
-            )
-    except DataError:
-        raise
-    except (OSError, ValueError, KeyError) as exc:
-        raise DataError(f"{path}: unreadable dataset ({exc.__class__.__name__}: {exc}); write it with Signals.save()") from None
+        return Signals(
+            values=values,
+            angle=arrays["angle"],
+            conditions=pd.DataFrame(arrays["conditions"], columns=list(CONDITION_COLUMNS)),
+            forces=pd.DataFrame(arrays["forces"], columns=list(FORCES)),
+            derived=pd.DataFrame(arrays["derived"], columns=list(DERIVED_COLUMNS)),
+            positions=tuple(str(p) for p in positions),
+            responses=tuple(str(r) for r in responses),
+            meta=meta,
+        )
+    except DataError as exc:
+        raise DataError(f"{path}: {exc}") from None
 
 
 def _fmt(value: object) -> str:
@@ -331,94 +440,362 @@ def _fmt(value: object) -> str:
     return str(value.item() if isinstance(value, np.generic) else value)
 
 
-def read_csv_table(path: str | os.PathLike, required: Iterable[str], *, hint: str = "") -> pd.DataFrame:
+def _read_csv(path: Path, **kwargs: object) -> pd.DataFrame:
+    """``pandas.read_csv`` with every parser failure as one DataError line naming the file."""
+    try:
+        return pd.read_csv(path, **kwargs)
+    except pd.errors.EmptyDataError:
+        raise DataError(f"{path}: empty file; expected a CSV header line and data rows") from None
+    except _FILE_ERRORS as exc:
+        raise DataError(f"{path}: unreadable CSV ({_one_line(exc)})") from None
+
+
+def read_csv_table(path: str | os.PathLike, required: Iterable[str], *, hint: str = "", min_rows: int = 0) -> pd.DataFrame:
     """Read a CSV file that must exist and carry the ``required`` columns.
+
+    Parameters
+    ----------
+    path : path-like
+        The file (``.gz`` and the other compressions pandas infers are read directly).
+    required : iterable of str
+        Columns that must be present.
+    hint : str, keyword-only
+        Appended to the message when the file does not exist.
+    min_rows : int, keyword-only
+        Fewest data rows accepted (a header-only file has 0).
 
     Raises
     ------
     DataError
-        One line naming the file: missing (with ``hint`` appended), unreadable, or
-        short of columns.
+        One line naming the file: missing (with ``hint`` appended), empty,
+        unreadable, short of columns or of rows.
     """
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such file{'; ' + hint if hint else ''}")
-    try:
-        frame = pd.read_csv(path)
-    except (OSError, ValueError, pd.errors.ParserError) as exc:
-        raise DataError(f"{path}: unreadable CSV ({exc})") from None
+    frame = _read_csv(path)
     missing = [c for c in required if c not in frame.columns]
     if missing:
         raise DataError(f"{path}: missing columns {missing}")
+    if len(frame) < min_rows:
+        raise DataError(f"{path}: {len(frame)} data rows, expected at least {min_rows} (a header without data?)")
     return frame
 
 
-def read_long_csv(signals_csv: str | os.PathLike, conditions_csv: str | os.PathLike) -> Signals:
-    """Import external FE or rig data in the long format (see the module docstring).
+# ------------------------------------------------------------------ long CSV import
+_SIGNAL_COLUMNS: tuple[str, ...] = ("condition", "position", "response", "angle_deg", "value")
+
+# Rows per parsed chunk: large enough that pandas' per-call overhead vanishes,
+# small enough that a chunk (≈ 40 MB of columns) stays below the final array.
+_CHUNK_ROWS = 1 << 20
+
+# Files from this size on show a progress bar by default.
+_PROGRESS_MIN_BYTES = 32 << 20
+
+_POSITION_CODE = {p: i for i, p in enumerate(POSITIONS)}
+_RESPONSE_CODE = {r: i for i, r in enumerate(RESPONSES)}
+
+
+def _numeric(column: pd.Series, path: Path, name: str, first_row: int) -> np.ndarray:
+    """A chunk's column as finite float64, or a DataError naming the first bad data row."""
+    if column.dtype.kind in "fiu":
+        numbers = column.to_numpy(dtype=float)
+    else:
+        numbers = pd.to_numeric(column, errors="coerce").to_numpy(dtype=float, na_value=np.nan)
+    bad = ~np.isfinite(numbers)
+    if bad.any():
+        row = first_row + int(np.flatnonzero(bad)[0]) + 1
+        raise DataError(f"{path}: column {name!r} has a missing or non-numeric value at data row {row}")
+    return numbers
+
+
+def _codes(column: pd.Series, vocab: Mapping[str, int], path: Path, name: str, first_row: int) -> np.ndarray:
+    """Vocabulary indices of a categorical chunk column; DataError for unknown or missing names."""
+    if not isinstance(column.dtype, pd.CategoricalDtype):
+        column = column.astype("category")
+    codes = column.cat.codes.to_numpy()
+    if (codes < 0).any():
+        row = first_row + int(np.flatnonzero(codes < 0)[0]) + 1
+        raise DataError(f"{path}: column {name!r} has a missing value at data row {row}")
+    categories = [str(c) for c in column.cat.categories]
+    lookup = np.array([vocab.get(c, -1) for c in categories], dtype=np.intp)
+    unknown = sorted(c for c, code in zip(categories, lookup) if code < 0)
+    if unknown:
+        raise DataError(f"{path}: unknown {name} names {unknown}; valid: {list(vocab)}")
+    return lookup[codes]
+
+
+class _GridBuilder:
+    """Scatters the rows of a long CSV, chunk by chunk, into one dense array.
+
+    The array is ``[condition, channel slot, angle slot]``: channels and angles
+    get slots in the order they first appear and are sorted once at the end, so
+    a file in any row order is read in one pass, in time linear in its rows, and
+    in memory about the final array plus one byte per cell (the seen mask) plus
+    one chunk.  Every row is checked as it is placed: unknown condition, a cell
+    already filled (duplicate).
+    """
+
+    def __init__(self, keys: pd.Index, signals_csv: Path, conditions_csv: Path) -> None:
+        self.keys = keys
+        self.signals_csv = signals_csv
+        self.conditions_csv = conditions_csv
+        n = len(keys)
+        self.slot_of = np.full((len(POSITIONS), len(RESPONSES)), -1, dtype=np.intp)
+        self.slots: list[tuple[int, int]] = []
+        self.angles = np.empty(0)
+        self.angle_index = pd.Index(self.angles)
+        self.values = np.empty((n, 0, 0))
+        self.seen = np.zeros((n, 0, 0), dtype=bool)
+        self.n_seen = 0
+        self.rows = 0
+        self.has_rows = np.zeros(n, dtype=bool)
+
+    # ---------------------------------------------------------------- per chunk
+    def add(self, chunk: pd.DataFrame) -> None:
+        """Place one parsed chunk (columns of :data:`_SIGNAL_COLUMNS`)."""
+        path, first = self.signals_csv, self.rows
+        raw = chunk["condition"]
+        if raw.isna().any():
+            row = first + int(np.flatnonzero(raw.isna().to_numpy())[0]) + 1
+            raise DataError(f"{path}: column 'condition' has a missing value at data row {row}")
+        ci = self.keys.get_indexer(raw)
+        if (ci < 0).any():
+            raise DataError(f"{path}: condition {_fmt(raw.iloc[int(np.flatnonzero(ci < 0)[0])])} is not in {self.conditions_csv}")
+        angle = _numeric(chunk["angle_deg"], path, "angle_deg", first)
+        value = _numeric(chunk["value"], path, "value", first)
+        pi = _codes(chunk["position"], _POSITION_CODE, path, "position", first)
+        ri = _codes(chunk["response"], _RESPONSE_CODE, path, "response", first)
+        slot = self._slots(pi, ri)
+        ki = self._angle_slots(angle)
+        self._grow()
+        _, n_slots, n_angles = self.values.shape
+        flat = (ci * n_slots + slot) * n_angles + ki
+        seen = self.seen.reshape(-1)
+        before = seen[flat]
+        seen[flat] = True
+        n_seen = int(np.count_nonzero(seen))
+        if before.any() or n_seen != self.n_seen + len(flat):
+            self._raise_duplicate(chunk, flat, before)
+        self.n_seen = n_seen
+        self.values.reshape(-1)[flat] = value
+        self.has_rows[ci] = True
+        self.rows += len(flat)
+
+    def _slots(self, pi: np.ndarray, ri: np.ndarray) -> np.ndarray:
+        slot = self.slot_of[pi, ri]
+        if (slot < 0).any():
+            for code in np.unique(pi[slot < 0] * len(RESPONSES) + ri[slot < 0]):
+                self.slot_of[divmod(int(code), len(RESPONSES))] = len(self.slots)
+                self.slots.append(divmod(int(code), len(RESPONSES)))
+            slot = self.slot_of[pi, ri]
+        return slot
+
+    def _angle_slots(self, angle: np.ndarray) -> np.ndarray:
+        ki = self.angle_index.get_indexer(angle)
+        if (ki < 0).any():
+            self.angles = np.concatenate([self.angles, pd.unique(angle[ki < 0])])
+            self.angle_index = pd.Index(self.angles)
+            ki = self.angle_index.get_indexer(angle)
+        return ki
+
+    def _grow(self) -> None:
+        """Make room for new channel or angle slots (1.5× on an axis that grows again: amortised linear)."""
+        n, cap_s, cap_k = self.values.shape
+        need_s, need_k = len(self.slots), len(self.angles)
+        if need_s <= cap_s and need_k <= cap_k:
+            return
+        new_s = cap_s if need_s <= cap_s else (need_s if cap_s == 0 else max(need_s, cap_s * 3 // 2))
+        new_k = cap_k if need_k <= cap_k else (need_k if cap_k == 0 else max(need_k, cap_k * 3 // 2))
+        values = np.empty((n, new_s, new_k))
+        seen = np.zeros((n, new_s, new_k), dtype=bool)
+        values[:, :cap_s, :cap_k] = self.values
+        seen[:, :cap_s, :cap_k] = self.seen
+        self.values, self.seen = values, seen
+
+    def _raise_duplicate(self, chunk: pd.DataFrame, flat: np.ndarray, before: np.ndarray) -> None:
+        dup = before | pd.Series(flat).duplicated().to_numpy()
+        row = chunk.iloc[int(np.flatnonzero(dup)[0])]
+        raise DataError(
+            f"{self.signals_csv}: duplicate row for condition {_fmt(row['condition'])}, {row['position']} {row['response']} at {_fmt(row['angle_deg'])}°"
+        )
+
+    # ------------------------------------------------------------------ the end
+    def finish(self, normalise: bool) -> tuple[np.ndarray, tuple[str, ...], tuple[str, ...], np.ndarray]:
+        """The dense signals, in vocabulary and angle order.
+
+        Parameters
+        ----------
+        normalise : bool
+            Map angles above 180° to (−180, 180] (:func:`importing.normalise_angles`).
+
+        Returns
+        -------
+        values : ndarray, shape (n_conditions, n_positions, n_responses, n_samples)
+        positions, responses : tuple of str
+        angle_deg : ndarray, shape (n_samples,), increasing
+        """
+        if self.rows == 0:
+            raise DataError(f"{self.signals_csv}: a header but no data rows; expected one row per condition, position, response and angle")
+        silent = np.flatnonzero(~self.has_rows)
+        if silent.size:
+            raise DataError(f"{self.conditions_csv}: condition {_fmt(self.keys[silent[0]])} has no rows in {self.signals_csv}")
+        used_p = sorted({p for p, _ in self.slots})
+        used_r = sorted({r for _, r in self.slots})
+        n, n_s, n_k = len(self.keys), len(self.slots), len(self.angles)
+        # complete[c, p, r]: that channel of that condition has every angle of the grid
+        full = self.seen[:, :n_s, :n_k].all(axis=2)
+        complete = np.zeros((n, len(used_p), len(used_r)), dtype=bool)
+        for s, (p, r) in enumerate(self.slots):
+            complete[:, used_p.index(p), used_r.index(r)] = full[:, s]
+        if not complete.all():
+            c, p, r = np.argwhere(~complete)[0]
+            raise DataError(
+                f"{self.signals_csv}: missing channel or angles for condition {_fmt(self.keys[c])}, {POSITIONS[used_p[p]]} {RESPONSES[used_r[r]]} "
+                f"(every condition needs every channel on the same {n_k}-angle grid)"
+            )
+        self.seen = np.zeros((0, 0, 0), dtype=bool)  # free the mask before any copy below
+        angle_deg = importing.normalise_angles(self.angles, self.signals_csv) if normalise else self.angles
+        order_k = np.argsort(angle_deg, kind="stable")
+        order_s = np.array([self.slot_of[p, r] for p in used_p for r in used_r], dtype=np.intp)
+        values = self._reorder(order_s, order_k)
+        positions = tuple(POSITIONS[p] for p in used_p)
+        responses = tuple(RESPONSES[r] for r in used_r)
+        return values.reshape(n, len(positions), len(responses), n_k), positions, responses, angle_deg[order_k]
+
+    def _reorder(self, order_s: np.ndarray, order_k: np.ndarray) -> np.ndarray:
+        """Slots into vocabulary order and angles ascending, a block of conditions at a time (no second full array)."""
+        values = self.values
+        n, cap_s, cap_k = values.shape
+        if not (np.array_equal(order_s, np.arange(cap_s)) and np.array_equal(order_k, np.arange(cap_k))):
+            if (len(order_s), len(order_k)) != (cap_s, cap_k):
+                values = np.ascontiguousarray(values[:, : len(self.slots), : len(self.angles)])
+                self.values = values
+            block = max(1, _CHUNK_ROWS // max(1, values[0].size))
+            for start in range(0, n, block):
+                part = values[start : start + block]
+                part[...] = part[:, order_s][:, :, order_k]
+        self.values = np.empty((0, 0, 0))
+        return values
+
+
+def _signal_chunks(path: Path, *, progress: bool | None) -> Iterator[pd.DataFrame]:
+    """Parse the signals file in chunks of :data:`_CHUNK_ROWS` rows, with a byte progress bar.
+
+    A ``.gz`` file is decompressed on the fly (the bar follows the compressed
+    bytes); other compressions pandas infers are read by pandas itself.
+    """
+    size = path.stat().st_size
+    show = progress if progress is not None else size >= _PROGRESS_MIN_BYTES
+    compressed = path.suffix.lower() in {".bz2", ".zip", ".xz", ".zst", ".tar", ".tgz"}
+    with open(path, "rb") as raw:
+        source: object = path if compressed else gzip.GzipFile(fileobj=raw) if path.suffix.lower() == ".gz" else raw
+        with tqdm(total=size, unit="B", unit_scale=True, desc=f"reading {path.name}", file=sys.stderr, disable=not show, leave=False) as bar:
+            try:
+                reader = pd.read_csv(
+                    source,  # type: ignore[call-overload]
+                    usecols=list(_SIGNAL_COLUMNS),
+                    dtype={"position": "category", "response": "category"},
+                    chunksize=_CHUNK_ROWS,
+                    compression="infer" if compressed else None,
+                )
+                with reader:
+                    for chunk in reader:
+                        bar.update(raw.tell() - bar.n)
+                        yield chunk
+            except DataError:
+                raise
+            except pd.errors.EmptyDataError:
+                raise DataError(f"{path}: empty file; expected a CSV header line and data rows") from None
+            except _FILE_ERRORS as exc:
+                raise DataError(f"{path}: unreadable CSV ({_one_line(exc)})") from None
+
+
+def _read_conditions(path: Path, *, checks: bool) -> pd.DataFrame:
+    """The conditions table: known columns only, numeric, unique keys, plausible units."""
+    if not path.is_file():
+        raise DataError(f"{path}: no such file")
+    cond = _read_csv(path)
+    importing.check_condition_columns(cond.columns, path)
+    missing = [c for c in ("condition", "Fx", "Fy") if c not in cond.columns]
+    if missing:
+        raise DataError(f"{path}: missing columns {missing}")
+    if cond.empty:
+        raise DataError(f"{path}: a header but no data rows; expected one row per condition")
+    for col in [c for c in cond.columns if c != "condition"]:
+        cond[col] = _numeric(cond[col], path, col, 0)
+    if cond["condition"].isna().any():
+        raise DataError(f"{path}: column 'condition' has a missing value at data row {_first_na_row(cond['condition'])}")
+    if cond["condition"].duplicated().any():
+        raise DataError(f"{path}: duplicate condition {_fmt(cond.loc[cond['condition'].duplicated(), 'condition'].iloc[0])}")
+    if checks:
+        importing.check_conditions(cond, path)
+        importing.check_force_signs(cond, path)
+    return cond
+
+
+def _first_na_row(column: pd.Series) -> int:
+    return int(np.flatnonzero(column.isna().to_numpy())[0]) + 1
+
+
+def read_long_csv(
+    signals_csv: str | os.PathLike,
+    conditions_csv: str | os.PathLike,
+    *,
+    checks: bool = True,
+    progress: bool | None = None,
+) -> Signals:
+    """Import external FE or rig data in the long format (docs/data-format.md).
+
+    One pass over the signals file, in time linear in its rows and memory about
+    the final array (plus one byte per cell and one parsed chunk).
+
+    Parameters
+    ----------
+    signals_csv, conditions_csv : path-like
+        The two tables (a ``.gz`` signals file is read directly).
+    checks : bool, keyword-only
+        Unit and convention checks (:mod:`placement.importing`): load in kN,
+        pressure in kPa, slip in per cent, angles in radians or on [0, 360),
+        accelerations in g, strains in per cent, displacements in mm, force
+        signs.  False skips them (the structure is always checked).
+    progress : bool or None, keyword-only
+        Progress bar on stderr; None shows it for files of 32 MiB and more.
+
+    Warns
+    -----
+    importing.RatedValueWarning
+        A condition column is missing: every condition takes the rated value.
+    importing.AngleShiftWarning, importing.ZeroChannelWarning, importing.PressureUnitWarning
+        See :mod:`placement.importing`.
 
     Raises
     ------
     DataError
-        One line naming the file and the problem: missing columns or channels,
-        duplicate rows, NaN or non-numeric values, unknown positions or responses,
-        conditions without signals (or the reverse), angle grids that differ.
+        One line naming the file and the problem: missing, empty or unreadable
+        files, unknown or missing columns, missing channels or angles,
+        duplicate rows, NaN or non-numeric values, unknown positions or
+        responses, conditions without signals (or the reverse), and the unit
+        and convention mistakes listed in :mod:`placement.importing`.
     """
-    sig = read_csv_table(signals_csv, ["condition", "position", "response", "angle_deg", "value"])
-    cond = read_csv_table(conditions_csv, ["condition", "Fx", "Fy"])
-    for frame, path, cols in (
-        (sig, signals_csv, ["angle_deg", "value"]),
-        (cond, conditions_csv, [c for c in cond.columns if c != "condition"]),
-    ):
-        for col in cols:
-            numeric = pd.to_numeric(frame[col], errors="coerce")
-            bad = numeric.isna() | ~np.isfinite(numeric.to_numpy(dtype=float, na_value=np.nan))
-            if bad.any():
-                row = int(np.flatnonzero(bad.to_numpy())[0])
-                raise DataError(f"{path}: column {col!r} has a missing or non-numeric value at data row {row + 1}")
-            frame[col] = numeric.astype(float)
-    for col, vocab in (("position", POSITIONS), ("response", RESPONSES)):
-        unknown = sorted(set(sig[col].astype(str)) - set(vocab))
-        if unknown:
-            raise DataError(f"{signals_csv}: unknown {col} names {unknown}; valid: {list(vocab)}")
-    sig["position"] = sig["position"].astype(str)
-    sig["response"] = sig["response"].astype(str)
-    key = ["condition", "position", "response", "angle_deg"]
-    dup = sig.duplicated(key)
-    if dup.any():
-        row = sig.loc[dup].iloc[0]
-        raise DataError(
-            f"{signals_csv}: duplicate row for condition {_fmt(row['condition'])}, {row['position']} {row['response']} at {row['angle_deg']}°"
-        )
-    if cond["condition"].duplicated().any():
-        raise DataError(f"{conditions_csv}: duplicate condition {_fmt(cond.loc[cond['condition'].duplicated(), 'condition'].iloc[0])}")
-    known = set(cond["condition"])
-    orphans = sorted(set(sig["condition"]) - known, key=str)
-    if orphans:
-        raise DataError(f"{signals_csv}: condition {_fmt(orphans[0])} is not in {conditions_csv}")
-    silent = [c for c in cond["condition"] if c not in set(sig["condition"])]
-    if silent:
-        raise DataError(f"{conditions_csv}: condition {_fmt(silent[0])} has no rows in {signals_csv}")
-
-    positions = tuple(p for p in POSITIONS if p in set(sig["position"]))
-    responses = tuple(r for r in RESPONSES if r in set(sig["response"]))
-    angles = np.sort(sig["angle_deg"].unique())
+    signals_csv, conditions_csv = Path(signals_csv), Path(conditions_csv)
+    if not signals_csv.is_file():
+        raise DataError(f"{signals_csv}: no such file")
+    cond = _read_conditions(conditions_csv, checks=checks)
+    importing.note_rated_values(cond.columns, conditions_csv)
+    header = _read_csv(signals_csv, nrows=0)
+    missing = [c for c in _SIGNAL_COLUMNS if c not in header.columns]
+    if missing:
+        raise DataError(f"{signals_csv}: missing columns {missing}")
+    grid = _GridBuilder(pd.Index(cond["condition"]), signals_csv, conditions_csv)
+    for chunk in _signal_chunks(signals_csv, progress=progress):
+        grid.add(chunk)
+    values, positions, responses, angles = grid.finish(normalise=checks)
     conds = list(cond["condition"])
-    expected = len(conds) * len(positions) * len(responses) * len(angles)
-    if len(sig) != expected:
-        counts = sig.groupby(["condition", "position", "response"]).size()
-        full = pd.MultiIndex.from_product([conds, positions, responses], names=["condition", "position", "response"])
-        counts = counts.reindex(full, fill_value=0)
-        gap = counts[counts != len(angles)].index[0]
-        raise DataError(
-            f"{signals_csv}: missing channel or angles for condition {_fmt(gap[0])}, {gap[1]} {gap[2]} "
-            f"(every condition needs every channel on the same {len(angles)}-angle grid)"
-        )
-    ci = pd.Index(conds).get_indexer(sig["condition"])
-    pi = pd.Index(positions).get_indexer(sig["position"])
-    ri = pd.Index(responses).get_indexer(sig["response"])
-    ki = np.searchsorted(angles, sig["angle_deg"].to_numpy())
-    values = np.empty((len(conds), len(positions), len(responses), len(angles)))
-    values[ci, pi, ri, ki] = sig["value"].to_numpy()
+    if checks:
+        importing.check_angle_grid(angles, signals_csv)
+        speed = cond["speed_kmh"].to_numpy() if "speed_kmh" in cond else np.full(len(conds), RATED_CONDITIONS["speed_kmh"])
+        importing.check_signals(values, angles, positions, responses, speed, cond["condition"].to_numpy(), signals_csv)
 
     conditions = pd.DataFrame({c: cond[c] if c in cond else RATED_CONDITIONS[c] for c in CONDITION_COLUMNS})
     forces = pd.DataFrame({"Fx": cond["Fx"], "Fy": cond["Fy"], "Fz": cond["Fz"] if "Fz" in cond else conditions["load_N"]})

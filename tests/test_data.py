@@ -15,13 +15,22 @@ from placement.errors import DataError
 from placement.names import CONDITION_COLUMNS, DERIVED_COLUMNS, POSITIONS, RATED_CONDITIONS, RESPONSES
 
 
+#: Typical magnitude of each response kind: m/s², log strain, m.
+SCALE = {"A": 100.0, "LE": 1e-3, "U": 1e-3}
+
+
 def make_signals(n: int = 3, n_samples: int = 16, *, seed: int = 0, dtype=np.float64, positions=POSITIONS, responses=RESPONSES) -> Signals:
     rng = np.random.default_rng(seed)
-    values = rng.normal(size=(n, len(positions), len(responses), n_samples)).astype(dtype)
+    # noise around each response's physical scale, so that the import's unit checks pass
+    scale = np.array([SCALE[r[:-1]] for r in responses])[None, None, :, None]
+    values = rng.normal(size=(n, len(positions), len(responses), n_samples)) * scale
+    values[:, :, [i for i, r in enumerate(responses) if r == "A1"]] += 1260.0  # Ω²R at 70 km/h, R = 0.3 m
+    values = values.astype(dtype)
     angle = -np.pi + 2 * np.pi * np.arange(n_samples) / n_samples
     conditions = pd.DataFrame({c: np.full(n, RATED_CONDITIONS[c]) for c in CONDITION_COLUMNS})
     conditions["slip_ratio"] = np.linspace(0, 0.1, n)
-    forces = pd.DataFrame({"Fx": rng.normal(size=n) * 1e3, "Fy": rng.normal(size=n) * 1e3, "Fz": np.full(n, 4821.0)})
+    fx = 2e4 * conditions["slip_ratio"].to_numpy() + rng.normal(size=n)  # driving slip, driving force
+    forces = pd.DataFrame({"Fx": fx, "Fy": rng.normal(size=n) * 1e3, "Fz": np.full(n, 4821.0)})
     derived = pd.DataFrame({c: rng.uniform(0.05, 0.3, size=n) for c in DERIVED_COLUMNS})
     return Signals(values, angle, conditions, forces, derived, positions=positions, responses=responses, meta={"source": "test"})
 
@@ -161,7 +170,8 @@ def test_long_csv_round_trip_any_channel_subset(tmp_path_factory, n, n_samples, 
     positions = tuple(p for p in POSITIONS if p in positions)
     responses = tuple(r for r in RESPONSES if r in responses)
     s = make_signals(n=n, n_samples=n_samples, positions=positions, responses=responses)
-    back = read_long_csv(*write_long(tmp_path_factory.mktemp("csv"), s))
+    # tiny grids miss the contact patch on purpose: this test is about the structure
+    back = read_long_csv(*write_long(tmp_path_factory.mktemp("csv"), s), checks=False)
     assert_same(s, back, exact=False)
 
 
