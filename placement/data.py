@@ -486,8 +486,9 @@ def read_csv_table(path: str | os.PathLike, required: Iterable[str], *, hint: st
 _SIGNAL_COLUMNS: tuple[str, ...] = ("condition", "position", "response", "angle_deg", "value")
 
 # Rows per parsed chunk: large enough that pandas' per-call overhead vanishes,
-# small enough that a chunk (≈ 40 MB of columns) stays below the final array.
-_CHUNK_ROWS = 1 << 20
+# small enough that a chunk and its index temporaries (≈ 15 MB) stay well below
+# the final array of a long file (peak ≈ 1.5× the final array on 124 MB of CSV).
+_CHUNK_ROWS = 1 << 17
 
 # Files from this size on show a progress bar by default.
 _PROGRESS_MIN_BYTES = 32 << 20

@@ -85,7 +85,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def console() -> None:
-    """Entry point of the ``placement`` console script."""
+    """Entry point of the ``placement`` console script (``placement import ...`` goes to :mod:`.cli`)."""
+    if sys.argv[1:2] == ["import"]:
+        from .cli import main as subcommand
+
+        sys.exit(subcommand(sys.argv[1:]))
     sys.exit(main())
 
 

@@ -1,0 +1,96 @@
+"""Subcommands of the ``placement`` script that are not a study run.
+
+``placement import signals.csv conditions.csv -o my_tire.npz`` (also
+``python -m placement.cli import ...``) reads FE or rig exports in the long
+format (docs/data-format.md), checks structure, units and sign conventions, and
+writes a dataset a study reads with ``data: {source: dataset, path: ...}``.
+
+Exit status: 0 written; 2 a user error (bad or mistaken input, unwritable
+output), reported in one line on stderr with nothing written (the dataset is
+written to a temporary file and renamed).  ``--debug`` adds tracebacks.
+Warnings (a column filled with its rated value, angles shifted by 360°, a
+channel that is zero everywhere) are printed as ``note:`` lines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from typing import Sequence
+
+from .errors import PlacementError, PlacementWarning
+
+__all__ = ["main", "build_parser", "SUBCOMMANDS"]
+
+#: First arguments of the ``placement`` script that this module handles.
+SUBCOMMANDS: tuple[str, ...] = ("import",)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``placement import``."""
+    p = argparse.ArgumentParser(prog="placement", description="Subcommands of placement (a study runs with `placement study.yaml`).")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    imp = sub.add_parser(
+        "import",
+        help="import FE or rig exports (long CSV) into a dataset file",
+        description="Read signals and conditions in the long CSV format, check them and write a .npz dataset.",
+        epilog="Format, units, axes and sign conventions: docs/data-format.md.",
+    )
+    imp.add_argument("signals", help="signals CSV: condition,position,response,angle_deg,value (.gz read directly)")
+    imp.add_argument("conditions", help="conditions CSV: condition, operating conditions, Fx, Fy (and optional columns)")
+    imp.add_argument("-o", "--output", required=True, metavar="PATH", help="dataset to write (.npz added if missing)")
+    imp.add_argument("--no-checks", action="store_true", help="skip the unit and convention checks (the structure is always checked)")
+    imp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    imp.add_argument("--debug", action="store_true", help="tracebacks for errors")
+    return p
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc)
+    return text.splitlines()[0] if text else exc.__class__.__name__
+
+
+def _run_import(args: argparse.Namespace) -> int:
+    from .data import read_long_csv
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PlacementWarning)
+        signals = read_long_csv(args.signals, args.conditions, checks=not args.no_checks, progress=False if args.no_progress else None)
+    for note in caught:
+        if issubclass(note.category, PlacementWarning):
+            print(f"placement import: note: {str(note.message).splitlines()[0]}", file=sys.stderr)
+        else:
+            warnings.showwarning(note.message, note.category, note.filename, note.lineno)
+    try:
+        path = signals.save(args.output)
+    except OSError as exc:
+        raise _WriteError(f"{args.output}: cannot write the dataset ({exc.strerror or exc})") from None
+    print(
+        f"wrote {path}: {len(signals)} conditions, {len(signals.positions)} positions × {len(signals.responses)} responses, "
+        f"{signals.n_samples} samples per revolution"
+    )
+    return 0
+
+
+class _WriteError(PlacementError):
+    """The output file cannot be written (a user error: wrong folder, no permission)."""
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run a subcommand; returns the exit status (see the module docstring)."""
+    args = build_parser().parse_args(list(argv) if argv is not None else None)
+    try:
+        return _run_import(args)
+    except PlacementError as exc:
+        if args.debug:
+            raise
+        print(f"placement {args.command}: error: {_first_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\nplacement {args.command}: interrupted; nothing written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
