@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import gzip
+import json
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +15,7 @@ from hypothesis import strategies as st
 
 from placement.data import Signals, default_file_mode, load_dataset, read_long_csv
 from placement.errors import DataError
+from placement.importing import RatedValueWarning
 from placement.names import CONDITION_COLUMNS, DERIVED_COLUMNS, POSITIONS, RATED_CONDITIONS, RESPONSES
 
 
@@ -180,7 +184,8 @@ def test_long_csv_fills_missing_condition_columns_and_derives_spin(tmp_path: Pat
     sig, _ = write_long(tmp_path, s)
     cond = tmp_path / "c.csv"
     pd.DataFrame({"condition": [0, 1], "slip_ratio": [0.0, 0.1], "Fx": [0.0, 900.0], "Fy": [0.0, 0.0]}).to_csv(cond, index=False)
-    back = read_long_csv(sig, cond)
+    with pytest.warns(RatedValueWarning, match="no column for slip_angle_deg, load_N, pressure_MPa, speed_kmh, friction"):
+        back = read_long_csv(sig, cond)
     assert back.conditions["load_N"].tolist() == [4821.0, 4821.0]
     assert back.forces["Fz"].tolist() == [4821.0, 4821.0]
     v = 70 / 3.6
@@ -221,3 +226,198 @@ def test_long_csv_rejects_bad_input_in_one_line(tmp_path: Path, mutate, message)
 def test_long_csv_missing_file(tmp_path: Path) -> None:
     with pytest.raises(DataError, match="no such file"):
         read_long_csv(tmp_path / "a.csv", tmp_path / "b.csv")
+
+
+def test_long_csv_reads_gzip_directly(tmp_path: Path) -> None:
+    s = make_signals(n=3, n_samples=12)
+    sig, cond = write_long(tmp_path, s)
+    packed = tmp_path / "signals.csv.gz"
+    packed.write_bytes(gzip.compress(sig.read_bytes()))
+    assert_same(s, read_long_csv(packed, cond), exact=False)
+    packed.write_bytes(gzip.compress(sig.read_bytes())[:-40])  # truncated download
+    with pytest.raises(DataError, match=r"signals\.csv\.gz: unreadable CSV"):
+        read_long_csv(packed, cond)
+
+
+def test_long_csv_any_row_order(tmp_path: Path) -> None:
+    """Rows shuffled (angle-major, channels interleaved): the same signals, and no gap reported."""
+    s = make_signals(n=4, n_samples=16, positions=("crown", "sidewall_r"), responses=("A1", "LE3", "U2"))
+    sig, cond = write_long(tmp_path, s)
+    frame = pd.read_csv(sig)
+    frame.sample(frac=1.0, random_state=1).to_csv(sig, index=False, float_format="%.17g")
+    assert_same(s, read_long_csv(sig, cond), exact=False)
+
+
+def test_long_csv_spans_chunks(tmp_path: Path, monkeypatch) -> None:
+    """A file longer than one parsed chunk, with a duplicate in a later chunk and a channel first seen there."""
+    import placement.data as data
+
+    monkeypatch.setattr(data, "_CHUNK_ROWS", 50)
+    s = make_signals(n=5, n_samples=16, positions=("crown", "sidewall_r"), responses=("A1", "U2"))
+    sig, cond = write_long(tmp_path, s)
+    frame = pd.read_csv(sig)
+    frame.sample(frac=1.0, random_state=2).to_csv(sig, index=False, float_format="%.17g")
+    assert_same(s, read_long_csv(sig, cond), exact=False)
+    pd.concat([frame, frame.iloc[[3]]]).to_csv(sig, index=False, float_format="%.17g")
+    with pytest.raises(DataError, match="duplicate row for condition 0, crown A1 at -112.5°"):
+        read_long_csv(sig, cond)
+
+
+@pytest.mark.parametrize("which", ["signals", "conditions"])
+def test_long_csv_header_only_file(tmp_path: Path, which: str) -> None:
+    s = make_signals(n=2, n_samples=8, positions=("crown",), responses=("A1",))
+    paths = dict(zip(("signals", "conditions"), write_long(tmp_path, s)))
+    header = paths[which].read_text().splitlines()[0]
+    paths[which].write_text(header + "\n")
+    with pytest.raises(DataError, match=rf"{which}\.csv: a header but no data rows") as info:
+        read_long_csv(paths["signals"], paths["conditions"])
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("which", ["signals", "conditions"])
+def test_long_csv_empty_file(tmp_path: Path, which: str) -> None:
+    s = make_signals(n=2, n_samples=8, positions=("crown",), responses=("A1",))
+    paths = dict(zip(("signals", "conditions"), write_long(tmp_path, s)))
+    paths[which].write_bytes(b"")
+    with pytest.raises(DataError, match=rf"{which}\.csv: empty file"):
+        read_long_csv(paths["signals"], paths["conditions"])
+
+
+# ------------------------------------------------------------ damaged and foreign datasets
+def _saved(tmp_path: Path) -> Path:
+    return make_signals(n=3, n_samples=8).save(tmp_path / "ds.npz")
+
+
+def _rewrite(path: Path, **changes: np.ndarray | None) -> Path:
+    """The archive at ``path`` with some arrays replaced (or dropped with None), saved without pickles."""
+    with np.load(path) as archive:
+        arrays = {k: archive[k] for k in archive.files}
+    for key, value in changes.items():
+        if value is None:
+            arrays.pop(key)
+        else:
+            arrays[key] = value
+    out = path.with_name("changed.npz")
+    np.savez(out, **arrays)
+    return out
+
+
+def test_load_rejects_empty_file(tmp_path: Path) -> None:
+    (tmp_path / "e.npz").write_bytes(b"")
+    with pytest.raises(DataError, match=r"e\.npz: unreadable dataset \(empty file\)"):
+        load_dataset(tmp_path / "e.npz")
+
+
+@pytest.mark.parametrize("keep", [0.1, 0.5, 0.9, 0.999])
+def test_load_rejects_truncated_file(tmp_path: Path, keep: float) -> None:
+    path = _saved(tmp_path)
+    data = path.read_bytes()
+    path.write_bytes(data[: int(len(data) * keep)])
+    with pytest.raises(DataError, match=r"ds\.npz: unreadable dataset") as info:
+        load_dataset(path)
+    assert "\n" not in str(info.value)
+
+
+def test_load_rejects_corrupt_member(tmp_path: Path) -> None:
+    path = _saved(tmp_path)
+    data = bytearray(path.read_bytes())
+    start = data.find(b"values.npy") + 200  # inside the member's data, past its local header
+    data[start : start + 64] = bytes(64)
+    path.write_bytes(bytes(data))
+    with pytest.raises(DataError, match=r"ds\.npz: "):
+        load_dataset(path)
+
+
+def test_load_rejects_random_bytes_without_pickle_advice(tmp_path: Path) -> None:
+    path = tmp_path / "r.npz"
+    path.write_bytes(np.random.default_rng(0).bytes(4096))
+    with pytest.raises(DataError, match=r"r\.npz: unreadable dataset \(not a NumPy \.npz archive\)") as info:
+        load_dataset(path)
+    assert "allow_pickle" not in str(info.value)
+
+
+def test_load_rejects_pickled_member(tmp_path: Path) -> None:
+    path = _saved(tmp_path)
+    out = _rewrite(path, positions=np.array([{"a": 1}], dtype=object))
+    with pytest.raises(DataError, match="holds pickled Python objects, which placement never loads") as info:
+        load_dataset(out)
+    assert "allow_pickle" not in str(info.value)
+
+
+def test_load_rejects_bare_npy(tmp_path: Path) -> None:
+    path = tmp_path / "a.npz"
+    with open(path, "wb") as fh:
+        np.save(fh, np.arange(4.0))
+    with pytest.raises(DataError, match="a single NumPy array, not a .npz archive"):
+        load_dataset(path)
+
+
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        ({"forces": None}, r"missing arrays \['forces'\]"),
+        ({"header": None}, "no 'placement.signals' header"),
+        ({"header": np.asarray("{not json")}, "no 'placement.signals' header"),
+        ({"header": np.asarray(json.dumps(["placement.signals"]))}, "no 'placement.signals' header"),
+        ({"header": np.arange(3)}, "the header is not a text string"),
+        ({"values": np.ones((3, 7, 9, 8), dtype=complex)}, r"array 'values' has dtype complex128, expected real float32 or float64"),
+        ({"values": np.ones((3, 7, 9, 8), dtype=np.int64)}, r"array 'values' has dtype int64"),
+        ({"values": np.ones((3, 63, 8))}, r"array 'values' has shape \(3, 63, 8\), expected 4 axes"),
+        ({"angle": np.ones(8, dtype=complex)}, r"array 'angle' has dtype complex128"),
+        ({"forces": np.ones((3, 2))}, r"array 'forces' has shape \(3, 2\), expected 2 axes with 3 columns"),
+        ({"forces": np.array([[0, 1, 4821], [0, np.inf, 4821], [0, 0, 4821.0]])}, "forces column Fy has a NaN or infinite value at condition row 1"),
+        ({"forces": np.array([[0, 1, 4821], [0, 2, 4821], [np.nan, 0, 4821.0]])}, "forces column Fx has a NaN or infinite value at condition row 2"),
+        ({"conditions": np.full((3, 6), np.nan)}, "conditions column slip_ratio has a NaN or infinite value at condition row 0"),
+        ({"derived": np.full((3, 5), np.inf)}, "derived column contact_half_length_m has an infinite value"),
+        ({"forces": np.ones((2, 3))}, r"ds?.*: Signals\.forces: 2 rows for 3 conditions"),
+        ({"positions": np.array(["crown", "hub"] + ["rim_l"] * 5)}, r"unknown names \['hub'\]"),
+        ({"positions": np.arange(7)}, r"array 'positions' has dtype int64, expected text"),
+        ({"angle": np.array([0, np.nan, 1, 2, 3, 4, 5, 6.0])}, "the angle grid has a NaN or infinite value"),
+    ],
+    ids=[
+        "no-forces", "no-header", "bad-json", "header-list", "header-numeric", "complex", "integer", "values-shape", "complex-angle",
+        "forces-shape", "inf-force", "nan-force", "nan-conditions", "inf-derived", "forces-rows", "unknown-position", "numeric-positions", "nan-angle",
+    ],
+)
+def test_load_rejects_wrong_arrays_in_one_line(tmp_path: Path, changes: dict, message: str) -> None:
+    out = _rewrite(_saved(tmp_path), **changes)
+    with pytest.raises(DataError, match=message) as info:
+        load_dataset(out)
+    assert str(out) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_load_keeps_nan_derived(tmp_path: Path) -> None:
+    """Unknown contact lengths are NaN in an imported dataset and must load."""
+    s = make_signals(n=3)
+    derived = s.derived.assign(contact_half_length_m=np.nan)
+    path = Signals(s.values, s.angle, s.conditions, s.forces, derived).save(tmp_path / "n.npz")
+    assert load_dataset(path).derived["contact_half_length_m"].isna().all()
+
+
+@settings(max_examples=60, deadline=None)
+@given(data=st.binary(max_size=2048), zip_magic=st.booleans())
+def test_random_bytes_as_dataset_give_only_data_error(tmp_path_factory, data: bytes, zip_magic: bool) -> None:
+    path = tmp_path_factory.mktemp("npz") / "random.npz"
+    path.write_bytes((b"PK\x03\x04" if zip_magic else b"") + data)
+    with pytest.raises(DataError):
+        load_dataset(path)
+
+
+SIGNALS_HEADER = b"condition,position,response,angle_deg,value\n"
+CONDITIONS_HEADER = b"condition,Fx,Fy\n"
+
+
+@settings(max_examples=60, deadline=None)
+@given(data=st.binary(max_size=2048), which=st.sampled_from(["signals", "conditions"]), header=st.booleans(), gz=st.booleans())
+def test_random_bytes_as_csv_give_only_data_error(tmp_path_factory, data: bytes, which: str, header: bool, gz: bool) -> None:
+    folder = tmp_path_factory.mktemp("csv")
+    s = make_signals(n=2, n_samples=8, positions=("crown",), responses=("A1",))
+    sig, cond = write_long(folder, s)
+    target = sig if which == "signals" else cond
+    body = ((SIGNALS_HEADER if which == "signals" else CONDITIONS_HEADER) if header else b"") + data
+    if gz and which == "signals":
+        target = target.with_name("signals.csv.gz")
+        sig = target
+    target.write_bytes(body)
+    with pytest.raises(DataError):
+        read_long_csv(sig, cond)
