@@ -10,8 +10,9 @@ user's own export is turned into.
 Dataset files (``save`` / :func:`load_dataset`) are NumPy ``.npz`` archives read
 with ``allow_pickle=False``: plain arrays and one JSON string, nothing executable.
 
-External data (:func:`read_long_csv`) comes in a *long* format that any FE
-post-processor or rig logger can write:
+External data (:func:`read_long_csv`, or ``placement import`` on the command line)
+comes in a *long* format that any FE post-processor or rig logger can write; the
+full description, with axes, signs and the checks, is docs/data-format.md:
 
 ``signals.csv``
     one row per condition, position, response and angle::
