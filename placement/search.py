@@ -78,6 +78,11 @@ ATTR_FEASIBLE = "feasible"
 ATTR_DUPLICATE = "duplicate_of"
 ATTR_RESULT = "result"
 ATTR_REASON = "reason"
+ATTR_ENQUEUED = "enqueued_as"
+#: Attributes that describe one trial rather than its configuration's answer: a
+#: duplicate of a cached answer must not inherit them (a resumed study would
+#: otherwise mark sampler repeats of a baseline as that baseline).
+_TRIAL_OWN_ATTRS: frozenset[str] = frozenset({ATTR_DUPLICATE, ATTR_ENQUEUED})
 
 
 # ----------------------------------------------------------------------- the space
@@ -280,7 +285,7 @@ class Objective:
             if t.state not in (TrialState.COMPLETE, TrialState.FAIL):
                 continue
             values = tuple(t.values) if t.state == TrialState.COMPLETE and t.values is not None else None
-            attrs = {k: v for k, v in t.user_attrs.items() if k != ATTR_DUPLICATE}
+            attrs = {k: v for k, v in t.user_attrs.items() if k not in _TRIAL_OWN_ATTRS}
             self.cache[key] = _Answer(t.number, values, dict(t.constraints), attrs)
             added += 1
         return added
@@ -656,7 +661,7 @@ def run_search(
             if s.key in seen:
                 continue
             seen.add(s.key)
-            study.enqueue_trial(space.encode(s), user_attrs={"enqueued_as": name})
+            study.enqueue_trial(space.encode(s), user_attrs={ATTR_ENQUEUED: name})
             enqueued.append(name)
     done = finished_trials(study)
     objective.prime(done)

@@ -9,6 +9,7 @@ screenshot of the study page, which must show the Pareto-front plot.
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import io
 import json
 import os
@@ -16,6 +17,7 @@ import shutil
 import signal
 import socket
 import subprocess
+import sys
 import time
 import urllib.request
 from pathlib import Path
@@ -30,17 +32,31 @@ from placement.run import main
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-DASHBOARD = shutil.which("optuna-dashboard")
 BUDGET = 100.0
+
+
+def _dashboard_command() -> str | None:
+    """The optuna-dashboard of the Python running the tests (not one elsewhere on PATH)."""
+    if importlib.util.find_spec("optuna_dashboard") is None:
+        return None
+    beside = Path(sys.executable).with_name("optuna-dashboard")
+    return str(beside) if beside.is_file() else shutil.which("optuna-dashboard")
+
+
+DASHBOARD = _dashboard_command()
 
 pytestmark = pytest.mark.services
 
 
+_INSTALL = {"optuna-dashboard": "pip install 'placement[dashboard]'", "chromium": "apt-get install chromium"}
+
+
 def _require(tool: str | None, what: str) -> None:
+    """Skip outside CI when ``what`` is missing; in CI (``CI=true``) fail instead."""
     if tool is None:
         if os.environ.get("CI") == "true":
             pytest.fail(f"CI: {what} is missing; .ci/run installs it")
-        pytest.skip(f"{what} is not installed (pip install 'placement[dashboard]'; apt-get install chromium)")
+        pytest.skip(f"{what} is not installed ({_INSTALL[what]})")
 
 
 def _study(folder: Path, name: str, *, budget: float | None) -> Path:
@@ -69,6 +85,7 @@ def _get(url: str) -> Any:
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory) -> dict[str, Any]:
     """Two finished studies in one SQLite file: with a budget constraint, and without."""
+    _require(DASHBOARD, "optuna-dashboard")  # before the studies: no use without it
     folder = tmp_path_factory.mktemp("dash")
     db = folder / "studies.db"
     outs = {}

@@ -30,10 +30,8 @@ from placement.evaluate import (
 from placement.names import FORCES
 from placement.sensors import Placement, SensorSet, default_catalog
 
-tire = pytest.importorskip("placement.tire")
-features = pytest.importorskip("placement.features")
-pytest.importorskip("placement.estimator")
-pytest.importorskip("placement.metrics")
+# Plain imports: a missing module of the project is a failure, never a skip.
+from placement import estimator, features, metrics, tire  # noqa: F401
 
 N_SAMPLES = 256
 M3 = PAPER_MODELS["Model 3"]

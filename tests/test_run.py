@@ -44,12 +44,6 @@ def test_every_output_file_is_written(tiny_run) -> None:
     assert status == 0, text
     for pattern in pipeline.REPORT_FILES:
         hits = list(out.glob(pattern))
-        if pattern.startswith("figures/signals_"):
-            # the signal figure comes from placement.report.signals when it exists
-            try:
-                import placement.report.signals  # noqa: F401
-            except ImportError:
-                continue
         assert hits, f"{pattern} missing in {sorted(p.name for p in out.rglob('*'))}"
         for h in hits:
             assert h.stat().st_size > 0
@@ -144,6 +138,29 @@ def test_resume_adds_trials_without_losing_or_repeating_any(tiny_run, tmp_path: 
     # rerunning with the same count adds nothing
     assert main([str(TINY), "--out", str(out), "--n-trials", "16", "--no-progress", "--quiet"]) == 0
     assert len(pd.read_csv(out / "trials.csv")) == 16
+
+
+def test_resumed_repeat_of_a_baseline_is_not_marked_as_that_baseline(tmp_path: Path) -> None:
+    """A sampler repeat of a baseline in a resumed study is a duplicate, not the baseline."""
+    import optuna
+
+    out = tmp_path / "out"
+    assert main([str(TINY), "--out", str(out), "--n-trials", "3", "--no-progress", "--quiet"]) == 0
+    study = optuna.load_study(study_name="tiny", storage=f"sqlite:///{out / 'study.db'}")
+    first = study.trials[0]
+    assert first.user_attrs["enqueued_as"] == "paper_model_1"
+    # The same parameters again, as a sampler repeat would propose them (queued after the
+    # sparse layouts still waiting), then resume until it has run.
+    study.enqueue_trial(dict(first.params), skip_if_exists=False)
+    number = study.trials[-1].number
+    del study
+    assert main([str(TINY), "--out", str(out), "--n-trials", str(number + 1), "--no-progress", "--quiet"]) == 0
+    trials = pd.read_csv(out / "trials.csv")
+    repeat = trials.loc[number]
+    assert repeat["config_key"] == trials.loc[0, "config_key"] and repeat["duplicate_of"] == 0
+    assert pd.isna(repeat["enqueued_as"])
+    marked = trials["enqueued_as"].dropna()
+    assert marked.is_unique and list(marked[marked.str.startswith("paper_model")]) == ["paper_model_1", "paper_model_2", "paper_model_3"]
 
 
 def test_fresh_starts_over(tiny_run, tmp_path: Path) -> None:

@@ -1,15 +1,17 @@
 """Many workers on one study: journal file and a real PostgreSQL, exact budget, no lost trial.
 
 The PostgreSQL tests use ``PLACEMENT_TEST_POSTGRES_URL`` (``.ci/run`` starts the
-server); without it they start a throw-away server from Debian's binaries, and
-skip only when there are none and ``CI`` is not ``true``.  Each test gets a
-database of its own.
+server); without it they start a throw-away server from Debian's binaries.  They
+skip, with the reason, when the psycopg2 driver or the server is missing, but
+only outside CI: with ``CI=true`` a missing service is a failure.  Each test gets
+a database of its own.
 """
 
 from __future__ import annotations
 
 import contextlib
 import glob
+import importlib.util
 import io
 import os
 import shutil
@@ -133,18 +135,25 @@ def _as_postgres(cmd: list[str]) -> list[str]:
     return cmd
 
 
+def _missing_service(reason: str) -> None:
+    """Skip outside CI; in CI (``CI=true``) a service the tests need must be there."""
+    if os.environ.get("CI") == "true":
+        pytest.fail(f"CI: {reason}; .ci/run must provide it")
+    pytest.skip(reason)
+
+
 @pytest.fixture(scope="session")
 def pg_server() -> Iterator[str]:
     """A PostgreSQL server URL (the CI service, or a throw-away local one)."""
+    if importlib.util.find_spec("psycopg2") is None:
+        _missing_service("no psycopg2 driver for PostgreSQL (pip install 'placement[postgres]')")
     url = os.environ.get("PLACEMENT_TEST_POSTGRES_URL")
     if url:
         yield url
         return
     bin_dir = _pg_bin()
     if bin_dir is None:
-        if os.environ.get("CI") == "true":
-            pytest.fail("CI: no PostgreSQL (PLACEMENT_TEST_POSTGRES_URL unset, no /usr/lib/postgresql/*/bin); .ci/run must start it")
-        pytest.skip("no PostgreSQL server: set PLACEMENT_TEST_POSTGRES_URL or install Debian's postgresql package")
+        _missing_service("no PostgreSQL server: set PLACEMENT_TEST_POSTGRES_URL or install Debian's postgresql package")
     data = Path(tempfile.mkdtemp(prefix="placement-pg-test."))
     port = _free_port()
     if os.geteuid() == 0:
