@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import difflib
 import re
+import reprlib
 import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal, Mapping, Union
@@ -29,6 +30,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from .errors import ConfigError, DataError
+from .outputs import check_out_path
 from .names import CONDITION_COLUMNS, FORCES, POSITIONS, RESPONSES
 from .sensors import Placement, SensorCatalog, SensorSet, SensorType, default_catalog
 
@@ -49,6 +51,9 @@ __all__ = [
     "AXIS_SUBSETS",
     "load_config",
     "parse_config",
+    "config_warnings",
+    "StudyLoader",
+    "LIMITS",
 ]
 
 #: The non-empty axis subsets a sensor may read, as the strings the study file and the
@@ -69,10 +74,60 @@ _SENSOR_TYPES: tuple[str, ...] = tuple(default_catalog().names())
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
-def _closest(word: str, options: typing.Iterable[str]) -> str:
+#: Bounds on a study file, checked before anything is built from it (docs/study-file.md,
+#: "Limits").  They keep a mistaken or hostile file from taking the machine's memory or
+#: time, or from filling a results folder: every limit is far above any real study.
+LIMITS: dict[str, int] = {
+    "file_bytes": 1_000_000,  # a study file holds settings, not data
+    "depth": 32,  # nesting levels of mappings and lists
+    "aliases": 1_000,  # YAML aliases (*name) in one file
+    "nodes": 100_000,  # values in the document once every alias is expanded
+    "name_chars": 100,  # the results folder and the storage's study name
+    "description_chars": 10_000,
+    "baselines": 100,
+    "design_n": 100_000,  # conditions the embedded model simulates
+    "n_samples": 16_384,  # samples per revolution
+    "n_nodes": 25,  # Gauss nodes per sensitivity input
+}
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 60
+_REPR.maxlevel = 3
+
+
+def _preview(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to about ``limit`` characters, for error messages.
+
+    Every message of this module shows user values through it: a value can be a
+    megabyte string or an alias bomb, and a message must stay one short line.
+    Built with :mod:`reprlib`, so a huge or recursive value is never walked whole.
+    """
+    if isinstance(value, str):
+        if len(value) <= limit:
+            return repr(value)
+        return f"{value[:limit]!r}… ({len(value):,} characters)"
+    text = _REPR.repr(value)
+    if isinstance(value, (list, tuple, dict, set)) and len(value) > 6:
+        text += f" ({len(value):,} items)"
+    return text if len(text) <= limit + 20 else text[:limit] + "…"
+
+
+def _key(key: Any, limit: int = 40) -> str:
+    """A key as it appears in a key path (``baselines.<key>``), cut like :func:`_preview`."""
+    text = str(key) if isinstance(key, (str, int, float, bool)) or key is None else _preview(key, limit)
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+def _clip(message: str, limit: int = 300) -> str:
+    """The first line of another module's message, cut: it may quote a user value in full."""
+    first = message.splitlines()[0] if message else ""
+    return first if len(first) <= limit else first[:limit] + "…"
+
+
+def _closest(word: Any, options: typing.Iterable[str]) -> str:
     """``; did you mean 'x'?`` or the list of valid names when nothing is close."""
     options = list(options)
-    match = difflib.get_close_matches(str(word), options, n=1, cutoff=0.5)
+    match = difflib.get_close_matches(str(word)[:100], options, n=1, cutoff=0.5)
     if match:
         return f"did you mean {match[0]!r}?"
     return f"valid: {', '.join(options)}"
@@ -168,9 +223,9 @@ class SensitivityConfig(_Model):
     def _known_inputs(cls, value: dict[str, Any]) -> dict[str, Any]:
         for name, spec in value.items():
             if name not in CONDITION_COLUMNS:
-                raise ValueError(f"unknown input {name!r}; {_closest(name, CONDITION_COLUMNS)}")
+                raise ValueError(f"unknown input {_preview(name)}; {_closest(name, CONDITION_COLUMNS)}")
             if isinstance(spec, UniformInput) and not spec.high > spec.low:
-                raise ValueError(f"{name}: high must be > low, got low={spec.low}, high={spec.high}")
+                raise ValueError(f"{_key(name)}: high must be > low, got low={spec.low}, high={spec.high}")
         if not value:
             raise ValueError(f"needs at least one input, got none; add e.g. slip_ratio: {{distribution: uniform, low: 0, high: 0.1}}")
         return value
@@ -180,10 +235,10 @@ class SensitivityConfig(_Model):
     def _known_driving(cls, value: dict[str, list[str]]) -> dict[str, list[str]]:
         for force, inputs in value.items():
             if force not in FORCES:
-                raise ValueError(f"unknown force {force!r}; {_closest(force, FORCES)}")
+                raise ValueError(f"unknown force {_preview(force)}; {_closest(force, FORCES)}")
             for name in inputs:
                 if name not in CONDITION_COLUMNS:
-                    raise ValueError(f"{force}: unknown input {name!r}; {_closest(name, CONDITION_COLUMNS)}")
+                    raise ValueError(f"{_key(force)}: unknown input {_preview(name)}; {_closest(name, CONDITION_COLUMNS)}")
         return value
 
 
@@ -218,9 +273,9 @@ class SpaceConfig(_Model):
     def _known_positions(cls, value: list[str]) -> list[str]:
         for p in value:
             if p not in POSITIONS:
-                raise ValueError(f"unknown position {p!r}; {_closest(p, POSITIONS)}")
+                raise ValueError(f"unknown position {_preview(p)}; {_closest(p, POSITIONS)}")
         if len(set(value)) != len(value):
-            raise ValueError(f"lists a position twice, got {value}; list each once")
+            raise ValueError(f"lists a position twice, got {_preview(value)}; list each once")
         return [p for p in POSITIONS if p in value]
 
     @field_validator("types")
@@ -228,9 +283,9 @@ class SpaceConfig(_Model):
     def _known_types(cls, value: list[str]) -> list[str]:
         for t in value:
             if t not in _SENSOR_TYPES:
-                raise ValueError(f"unknown sensor type {t!r}; {_closest(t, _SENSOR_TYPES)}")
+                raise ValueError(f"unknown sensor type {_preview(t)}; {_closest(t, _SENSOR_TYPES)}")
         if len(set(value)) != len(value):
-            raise ValueError(f"lists a type twice, got {value}; list each once")
+            raise ValueError(f"lists a type twice, got {_preview(value)}; list each once")
         return [t for t in _SENSOR_TYPES if t in value]
 
     @field_validator("axes", mode="before")
@@ -247,12 +302,12 @@ class SpaceConfig(_Model):
         out = {}
         for t, subsets in value.items():
             if t not in _SENSOR_TYPES:
-                raise ValueError(f"unknown sensor type {t!r}; {_closest(t, _SENSOR_TYPES)}")
+                raise ValueError(f"unknown sensor type {_preview(t)}; {_closest(t, _SENSOR_TYPES)}")
             canon = []
             for s in subsets:
                 c = "".join(sorted(set(s)))
                 if c not in AXIS_SUBSETS or len(c) != len(s):
-                    raise ValueError(f"{t}: {s!r} is not an axis subset; use digits of 1 2 3 each once, e.g. '13'")
+                    raise ValueError(f"{t}: {_preview(s)} is not an axis subset; use digits of 1 2 3 each once, e.g. '13'")
                 canon.append(c)
             if not canon:
                 raise ValueError(f"{t}: needs at least one axis subset, got []; remove the key to allow all")
@@ -265,7 +320,7 @@ class SpaceConfig(_Model):
         items = value.items() if isinstance(value, dict) else [("", value)]
         for p, n in items:
             if p and p not in POSITIONS:
-                raise ValueError(f"unknown position {p!r}; {_closest(p, POSITIONS)}")
+                raise ValueError(f"unknown position {_preview(p)}; {_closest(p, POSITIONS)}")
             if not 0 <= n <= 8:
                 raise ValueError(f"{p + ' ' if p else ''}must be in 0..8, got {n}; it counts sensors around the circumference at one position")
         return value
@@ -347,7 +402,7 @@ class StudyConfig(_Model):
     @classmethod
     def _safe_name(cls, value: str) -> str:
         if not _NAME_RE.match(value):
-            raise ValueError(f"must be a folder-safe name (letters, digits, _ . -), got {value!r}; e.g. my_study")
+            raise ValueError(f"must be a folder-safe name (letters, digits, _ . -), got {_preview(value)}; e.g. my_study")
         return value
 
     @field_validator("targets")
@@ -355,9 +410,9 @@ class StudyConfig(_Model):
     def _known_targets(cls, value: list[str]) -> list[str]:
         for f in value:
             if f not in FORCES:
-                raise ValueError(f"unknown force {f!r}; {_closest(f, FORCES)}")
+                raise ValueError(f"unknown force {_preview(f)}; {_closest(f, FORCES)}")
         if not value or len(set(value)) != len(value):
-            raise ValueError(f"must list each force at most once and at least one, got {value}; e.g. [Fx, Fy]")
+            raise ValueError(f"must list each force at most once and at least one, got {_preview(value)}; e.g. [Fx, Fy]")
         return [f for f in FORCES if f in value]
 
     @field_validator("sensors")
@@ -365,7 +420,7 @@ class StudyConfig(_Model):
     def _known_sensors(cls, value: dict[str, Any]) -> dict[str, Any]:
         for t in value:
             if t not in _SENSOR_TYPES:
-                raise ValueError(f"unknown sensor type {t!r}; {_closest(t, _SENSOR_TYPES)}")
+                raise ValueError(f"unknown sensor type {_preview(t)}; {_closest(t, _SENSOR_TYPES)}")
         return value
 
     # ------------------------------------------------------------------ derived
@@ -375,7 +430,7 @@ class StudyConfig(_Model):
 
     def baseline_sets(self) -> dict[str, SensorSet]:
         """The named baselines as sensor sets (validated when the file was loaded)."""
-        return {name: _baseline_set(spec, self.catalog(), f"baselines.{name}") for name, spec in self.baselines.items()}
+        return {name: _baseline_set(spec, self.catalog(), f"baselines.{_key(name)}") for name, spec in self.baselines.items()}
 
     def distributions(self) -> dict[str, Any]:
         """The sensitivity inputs as ``placement.sensitivity`` distributions."""
@@ -409,11 +464,13 @@ class StudyConfig(_Model):
             raise ConfigError(f"--n-trials: must be >= 1, got {n_trials}")
         if seed is not None and seed < 0:
             raise ConfigError(f"--seed: must be >= 0, got {seed}")
+        if out is not None:
+            check_out_path(out, "--out")
         return new
 
     def results_dir(self) -> Path:
         """``report.out`` or ``results/<name>`` under the current directory."""
-        return Path(self.report.out) if self.report.out else Path("results") / self.name
+        return Path(self.report.out).expanduser() if self.report.out else Path("results") / self.name
 
 
 # ----------------------------------------------------------------------- validation
@@ -422,31 +479,31 @@ class StudyConfig(_Model):
 def _baseline_set(spec: Mapping[str, Any], catalog: SensorCatalog, path: str) -> SensorSet:
     """``{position: [responses]}`` or ``{position: {responses: [...], count: n}}`` → SensorSet."""
     if not isinstance(spec, Mapping) or not spec:
-        raise ConfigError(f"{path}: must map positions to responses, got {spec!r}; e.g. {{sidewall_r: [A1, A3]}}")
+        raise ConfigError(f"{path}: must map positions to responses, got {_preview(spec)}; e.g. {{sidewall_r: [A1, A3]}}")
     placements = []
     for position, entry in spec.items():
-        where = f"{path}.{position}"
+        where = f"{path}.{_key(position)}"
         if position not in POSITIONS:
-            raise ConfigError(f"{where}: unknown position {position!r}; {_closest(position, POSITIONS)}")
+            raise ConfigError(f"{where}: unknown position {_preview(position)}; {_closest(position, POSITIONS)}")
         count: Any = 1
         responses: Any = entry
         if isinstance(entry, Mapping):
             unknown = [k for k in entry if k not in ("responses", "count")]
             if unknown:
-                raise ConfigError(f"{where}: unknown key {unknown[0]!r}; {_closest(unknown[0], ['responses', 'count'])}")
+                raise ConfigError(f"{where}: unknown key {_preview(unknown[0])}; {_closest(unknown[0], ['responses', 'count'])}")
             responses, count = entry.get("responses"), entry.get("count", 1)
         if not isinstance(responses, list) or not responses or not all(isinstance(r, str) for r in responses):
-            raise ConfigError(f"{where}: must be a non-empty list of responses, got {responses!r}; e.g. [A1, A3]")
+            raise ConfigError(f"{where}: must be a non-empty list of responses, got {_preview(responses)}; e.g. [A1, A3]")
         if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-            raise ConfigError(f"{where}.count: must be an integer >= 1, got {count!r}")
+            raise ConfigError(f"{where}.count: must be an integer >= 1, got {_preview(count)}")
         by_type: dict[str, list[int]] = {}
         for r in responses:
             if r not in RESPONSES:
-                raise ConfigError(f"{where}: unknown response {r!r}; {_closest(r, RESPONSES)}")
+                raise ConfigError(f"{where}: unknown response {_preview(r)}; {_closest(r, RESPONSES)}")
             by_type.setdefault(catalog.type_of_response(r).name, []).append(int(r[-1]))
         for t, axes in by_type.items():
             if len(set(axes)) != len(axes):
-                raise ConfigError(f"{where}: lists a response twice, got {responses}; list each once")
+                raise ConfigError(f"{where}: lists a response twice, got {_preview(responses)}; list each once")
             placements.append(Placement(position, t, tuple(axes), count))
     return SensorSet(tuple(placements))
 
@@ -467,7 +524,7 @@ def _walk_unknown(raw: Any, model: Any, path: str) -> None:
         if isinstance(raw, Mapping) and all(a in _INPUT_CLASSES.values() for a in args):
             kind = raw.get("distribution")
             if kind not in _INPUT_CLASSES:
-                got = f"got {kind!r}" if "distribution" in raw else "got none"
+                got = f"got {_preview(kind)}" if "distribution" in raw else "got none"
                 raise ConfigError(f"{path}.distribution: must be one of uniform, normal, lognormal, {got}; e.g. {{distribution: uniform, low: 0, high: 0.1}}")
             _walk_unknown(raw, _INPUT_CLASSES[kind], path)
             return
@@ -478,7 +535,7 @@ def _walk_unknown(raw: Any, model: Any, path: str) -> None:
     if origin is dict and isinstance(raw, Mapping):
         value_type = typing.get_args(model)[1]
         for key, value in raw.items():
-            _walk_unknown(value, value_type, f"{path}.{key}" if path else str(key))
+            _walk_unknown(value, value_type, f"{path}.{_key(key)}" if path else _key(key))
         return
     if isinstance(model, type) and issubclass(model, BaseModel) and isinstance(raw, Mapping):
         fields = model.model_fields
@@ -486,7 +543,7 @@ def _walk_unknown(raw: Any, model: Any, path: str) -> None:
             for key in raw:
                 if key not in fields:
                     where = path or "study file"
-                    raise ConfigError(f"{where}: unknown key {key!r}; {_closest(str(key), fields)}")
+                    raise ConfigError(f"{where}: unknown key {_preview(key)}; {_closest(key, fields)}")
         hints = typing.get_type_hints(model, include_extras=True)
         for key, value in raw.items():
             if key in fields:
@@ -506,7 +563,7 @@ _TYPE_WORDS = {
 
 def _describe_error(err: Mapping[str, Any]) -> str:
     """One line for pydantic's first error: ``path: problem, got value; fix``."""
-    loc = [str(p) for p in err["loc"] if not str(p).startswith(("function-", "union", "tagged-union"))]
+    loc = [_key(p) for p in err["loc"] if not str(p).startswith(("function-", "union", "tagged-union"))]
     # Unions report each branch ("int", "dict[str,int]"); drop the branch tags.
     loc = [p for p in loc if not re.match(r"^(int|float|str|bool|dict\[.*\]|list\[.*\]|none)$", p)]
     # A tagged union puts the tag ("normal") into the location; the user never wrote it.
@@ -515,7 +572,7 @@ def _describe_error(err: Mapping[str, Any]) -> str:
     kind = err["type"]
     value = err.get("input")
     ctx = err.get("ctx") or {}
-    got = f"got {value!r}"
+    got = f"got {_preview(value)}"
     if kind == "value_error":
         message = str(ctx.get("error", err["msg"]))
         return f"{path}: {message}"
@@ -543,12 +600,19 @@ def _check_semantics(config: StudyConfig) -> None:
     if isinstance(space.max_count, dict):
         for p in space.max_count:
             if p not in space.positions:
-                raise ConfigError(f"space.max_count.{p}: position is not in space.positions; add it there or remove this entry")
+                raise ConfigError(f"space.max_count.{_key(p)}: position is not in space.positions; add it there or remove this entry")
     if not space.cells():
         raise ConfigError(
-            f"space: the sensor space is empty (positions={space.positions}, types={space.types}, max_count={space.max_count}); "
+            f"space: the sensor space is empty (positions={space.positions}, types={space.types}, max_count={_preview(space.max_count)}); "
             "allow at least one position and type with max_count >= 1"
         )
+    if config.search.budget is not None:
+        cheapest, what = _cheapest_set(config)
+        if config.search.budget < cheapest:
+            raise ConfigError(
+                f"search.budget: {config.search.budget:g} € is below the cheapest sensor set of the space ({what}, {cheapest:g} €), "
+                f"so no trial can be feasible; raise it to at least {cheapest:g} or widen space"
+            )
     for t in space.axes:
         if t not in space.types:
             raise ConfigError(f"space.axes.{t}: type is not in space.types; add it there or remove this entry")
@@ -560,7 +624,7 @@ def _check_semantics(config: StudyConfig) -> None:
             missing = [i for i in driving if i not in config.sensitivity.inputs]
             if missing:
                 raise ConfigError(
-                    f"sensitivity.driving_inputs.{force}: input {missing[0]!r} is not in sensitivity.inputs; add it there "
+                    f"sensitivity.driving_inputs.{force}: input {_preview(missing[0])} is not in sensitivity.inputs; add it there "
                     f"(e.g. {missing[0]}: {{distribution: uniform, low: ..., high: ...}}) or choose from {list(config.sensitivity.inputs)}"
                 )
     if config.search.sampler == "gp":
@@ -571,7 +635,7 @@ def _check_semantics(config: StudyConfig) -> None:
     if config.search.population_size is not None and config.search.sampler != "nsga2":
         raise ConfigError(f"search.population_size: only used by the nsga2 sampler, got sampler {config.search.sampler!r}; remove it")
     for name, spec in config.baselines.items():
-        where = f"baselines.{name}"
+        where = f"baselines.{_key(name)}"
         sensor_set = _baseline_set(spec, catalog, where)
         for p in sensor_set:
             if p.position not in space.positions:
@@ -597,13 +661,13 @@ def _check_estimator(params: Mapping[str, Any]) -> None:
     valid = RBFNetworkRegressor().get_params()
     for key in params:
         if key not in valid:
-            raise ConfigError(f"estimator: unknown key {key!r}; {_closest(key, valid)}")
+            raise ConfigError(f"estimator: unknown key {_preview(key)}; {_closest(key, valid)}")
     try:
         # The estimator checks its values only in fit(); run that check now so a bad
         # value is reported before the sensitivity runs and before the storage exists.
         RBFNetworkRegressor(**params)._check_params()
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"estimator.{exc}".splitlines()[0]) from None
+        raise ConfigError(_clip(f"estimator.{exc}")) from None
 
 
 def _check_data(config: StudyConfig) -> None:
@@ -618,7 +682,7 @@ def _check_data(config: StudyConfig) -> None:
         try:
             signals = load_dataset(data.path)
         except DataError as exc:
-            raise ConfigError(f"data.path: {exc}") from None
+            raise ConfigError(_clip(f"data.path: {exc}")) from None
         have = set(signals.channels)
         catalog = config.catalog()
         missing = [
@@ -629,7 +693,7 @@ def _check_data(config: StudyConfig) -> None:
         ]
         if missing:
             raise ConfigError(
-                f"space: the dataset {data.path} lacks channel {missing[0][0]}.{missing[0][1]} "
+                f"space: the dataset {_key(data.path, 80)} lacks channel {missing[0][0]}.{missing[0][1]} "
                 f"({len(missing)} missing in all); restrict space.positions, space.types or space.axes to what it carries"
             )
         lacking = [f for f in config.targets if not signals.forces[f].notna().all()]
@@ -648,7 +712,89 @@ def _check_data(config: StudyConfig) -> None:
             # designs.py names its own functions ("extended_design.n", "design.paper:");
             # the study file's key is data.design.<option>.
             message = re.sub(r"^(?:paper_design|extended_design|design\.\w+|design)(?=[.:])", "design", str(exc))
-            raise ConfigError(f"data.{message}") from None
+            raise ConfigError(_clip(f"data.{message}")) from None
+
+
+def _size_of(raw: Mapping[str, Any], *keys: str) -> Any:
+    """``raw[k1][k2]…`` or None when a level is missing or not a mapping."""
+    value: Any = raw
+    for k in keys:
+        if not isinstance(value, Mapping):
+            return None
+        value = value.get(k)
+    return value
+
+
+def _check_sizes(raw: Mapping[str, Any]) -> None:
+    """Refuse sizes that would blow up memory, time or the results folder (:data:`LIMITS`).
+
+    Runs on the raw mapping before anything walks it whole (1.5 million baselines
+    would take gigabytes in validation alone); types are left to the schema.
+    """
+    name = raw.get("name")
+    if isinstance(name, str) and len(name) > LIMITS["name_chars"]:
+        raise ConfigError(
+            f"name: {len(name):,} characters, over the {LIMITS['name_chars']} limit (it names the results folder); "
+            f"shorten it, got {_preview(name, 30)}"
+        )
+    description = raw.get("description")
+    if isinstance(description, str) and len(description) > LIMITS["description_chars"]:
+        raise ConfigError(
+            f"description: {len(description):,} characters, over the {LIMITS['description_chars']:,} limit; "
+            "it is one paragraph at the top of summary.md"
+        )
+    baselines = raw.get("baselines")
+    if isinstance(baselines, Mapping) and len(baselines) > LIMITS["baselines"]:
+        raise ConfigError(
+            f"baselines: {len(baselines):,} sensor sets, over the {LIMITS['baselines']} limit; keep the sets worth comparing "
+            "(the search explores the rest of the space)"
+        )
+    bounded = (
+        (("data", "design", "n"), "design_n", "conditions"),
+        (("data", "n_samples"), "n_samples", "samples per revolution"),
+        (("sensitivity", "n_nodes"), "n_nodes", "Gauss nodes per input"),
+    )
+    for keys, limit_key, what in bounded:
+        value = _size_of(raw, *keys)
+        if isinstance(value, int) and not isinstance(value, bool) and value > LIMITS[limit_key]:
+            raise ConfigError(f"{'.'.join(keys)}: {value:,} {what}, over the {LIMITS[limit_key]:,} limit; lower it")
+
+
+def _cheapest_set(config: StudyConfig) -> tuple[float, str]:
+    """Cost and description of the cheapest non-empty sensor set of the space: one sensor, one axis."""
+    catalog = config.catalog()
+    best: tuple[float, str] | None = None
+    for position, sensor in config.space.cells():
+        n_axes = min(len(s) for s in config.space.axis_options(sensor))
+        cost = catalog[sensor].cost(n_axes, 1)
+        if best is None or cost < best[0]:
+            best = (cost, f"one {n_axes}-axis {sensor} at {position}")
+    assert best is not None  # _check_semantics refuses an empty space first
+    return best
+
+
+#: ``search.max_mre`` below this (per cent) draws a warning: no estimator of a real force
+#: from noisy sensors gets there, so every trial would be infeasible (the usual cause is
+#: a fraction, 0.05, written for a percentage, 5).
+IMPLAUSIBLE_MAX_MRE_PCT = 0.01
+
+
+def config_warnings(config: StudyConfig) -> list[str]:
+    """Settings that are valid but almost surely mistaken, one line each (printed before the search).
+
+    Returns
+    -------
+    list of str
+        ``<key>: <problem>; <fix>`` lines; empty when nothing looks wrong.
+    """
+    out = []
+    max_mre = config.search.max_mre
+    if max_mre is not None and max_mre < IMPLAUSIBLE_MAX_MRE_PCT:
+        out.append(
+            f"search.max_mre: {max_mre:g} % is below {IMPLAUSIBLE_MAX_MRE_PCT:g} %, which no set reaches, so every trial "
+            f"will be infeasible; it is in per cent (5 = 5 %), did you mean {max_mre * 100:g}?"
+        )
+    return out
 
 
 def parse_config(raw: Any, *, base_dir: str | Path | None = None, check_data: bool = True) -> StudyConfig:
@@ -671,6 +817,7 @@ def parse_config(raw: Any, *, base_dir: str | Path | None = None, check_data: bo
     if not isinstance(raw, Mapping):
         raise ConfigError(f"study file: must be a mapping of keys (name: ..., search: ...), got {type(raw).__name__}")
     raw = dict(raw)
+    _check_sizes(raw)
     _walk_unknown(raw, StudyConfig, "")
     data = raw.get("data")
     if base_dir is not None and isinstance(data, Mapping) and isinstance(data.get("path"), str):
@@ -680,9 +827,152 @@ def parse_config(raw: Any, *, base_dir: str | Path | None = None, check_data: bo
         config = StudyConfig.model_validate(raw)
     except ValidationError as exc:
         raise ConfigError(_describe_error(exc.errors()[0])) from None
+    if config.report.out is not None:
+        check_out_path(config.report.out, "report.out")
     if check_data:
         _check_semantics(config)
     return config
+
+
+class _Refused(yaml.YAMLError):
+    """A study file :class:`StudyLoader` will not read; ``problem`` includes the fix."""
+
+    def __init__(self, problem: str, mark: Any = None) -> None:
+        super().__init__(problem)
+        self.problem = problem
+        self.problem_mark = mark
+
+
+def _line(mark: Any) -> int:
+    return int(mark.line) + 1 if mark is not None else 0
+
+
+class StudyLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` with the bounds of a study file (:data:`LIMITS`).
+
+    It refuses, while composing and before any Python value is built: a key that
+    appears twice in one mapping (YAML lets the last one win silently), nesting
+    deeper than ``LIMITS["depth"]`` (which would otherwise end in a RecursionError),
+    more than ``LIMITS["aliases"]`` aliases, and a document that would hold more
+    than ``LIMITS["nodes"]`` values once its aliases are expanded (a "billion
+    laughs" file).  The expanded size is counted on the node graph, where an
+    alias is a shared node, so refusing a bomb costs time and memory in proportion
+    to the file, never to its expansion.
+    """
+
+    def __init__(self, stream: Any) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._n_aliases = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            self._n_aliases += 1
+            if self._n_aliases > LIMITS["aliases"]:
+                mark = self.peek_event().start_mark
+                raise _Refused(f"more than {LIMITS['aliases']:,} aliases (*name), at line {_line(mark)}; write the values out", mark)
+        self._depth += 1
+        try:
+            if self._depth > LIMITS["depth"]:
+                mark = self.peek_event().start_mark
+                raise _Refused(f"nested deeper than {LIMITS['depth']} levels at line {_line(mark)}; a study file needs a few", mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def compose_mapping_node(self, anchor: Any) -> Any:
+        node = super().compose_mapping_node(anchor)
+        seen: dict[tuple[str, str], int] = {}
+        for key_node, _value in node.value:
+            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = (key_node.tag, key_node.value)
+            line = _line(key_node.start_mark)
+            if key in seen:
+                raise _Refused(f"key {_preview(key_node.value)} appears twice (lines {seen[key]} and {line}); keep one of them", key_node.start_mark)
+            seen[key] = line
+        return node
+
+    def compose_document(self) -> Any:
+        node = super().compose_document()
+        _check_expanded_size(node)
+        return node
+
+
+def _children(node: Any) -> list[Any]:
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    return []
+
+
+def _check_expanded_size(root: Any) -> None:
+    """Refuse a node graph whose expansion exceeds ``LIMITS["nodes"]`` or that contains itself.
+
+    Sizes are memoised per node, so shared (aliased) nodes are counted once each
+    while their expanded size is summed: work in proportion to the file.
+    """
+    limit = LIMITS["nodes"]
+    size: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[Any, bool]] = [(root, False)]
+    while stack:
+        node, finished = stack.pop()
+        ident = id(node)
+        if finished:
+            on_path.discard(ident)
+            size[ident] = 1 + sum(size[id(c)] for c in _children(node))
+            if size[ident] > limit:
+                raise _Refused(
+                    f"aliases expand to more than {limit:,} values (from line {_line(node.start_mark)}); write the values out instead",
+                    node.start_mark,
+                )
+            continue
+        if ident in size:
+            continue
+        if ident in on_path:
+            raise _Refused(f"an alias at line {_line(node.start_mark)} refers to a value that contains it; remove the loop", node.start_mark)
+        on_path.add(ident)
+        stack.append((node, True))
+        stack.extend((c, False) for c in _children(node) if id(c) not in size)
+
+
+def _read_study_text(path: Path) -> str:
+    """The file's text, refusing files over ``LIMITS["file_bytes"]`` before reading them."""
+    limit = LIMITS["file_bytes"]
+    try:
+        n_bytes = path.stat().st_size
+        if n_bytes > limit:
+            raise ConfigError(
+                f"{path}: study file is {n_bytes / 1e6:.1f} MB, over the {limit / 1e6:g} MB limit; "
+                "a study file holds settings (data goes in a dataset file, data.path)"
+            )
+        with path.open("rb") as f:
+            data = f.read(limit + 1)  # the size can change between stat and read
+        if len(data) > limit:
+            raise ConfigError(f"{path}: study file is over the {limit / 1e6:g} MB limit; a study file holds settings")
+        return data.decode("utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: unreadable study file ({exc.__class__.__name__}); save it as UTF-8 text") from None
+
+
+def _parse_yaml(text: str, path: Path) -> Any:
+    """``text`` parsed with :class:`StudyLoader`; every failure is one ConfigError line."""
+    loader = StudyLoader(text)
+    try:
+        return loader.get_single_data()
+    except _Refused as exc:
+        raise ConfigError(f"{path}: {exc.problem}") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or "invalid YAML"
+        raise ConfigError(f"{path}: invalid YAML{where} ({_clip(str(problem), 120)}); check indentation and colons") from None
+    except Exception as exc:  # a tag's constructor on a bad value (!!int x, !!timestamp 2020-13-45)
+        raise ConfigError(f"{path}: invalid YAML value ({exc.__class__.__name__}: {_clip(str(exc), 120)}); check tagged values (!!…)") from None
+    finally:
+        loader.dispose()
 
 
 def load_config(path: str | Path, *, check_data: bool = True) -> StudyConfig:
@@ -691,8 +981,9 @@ def load_config(path: str | Path, *, check_data: bool = True) -> StudyConfig:
     Parameters
     ----------
     path : path
-        The YAML study file (read with ``yaml.safe_load``).  A missing ``name``
-        takes the file's stem.
+        The YAML study file, read with :class:`StudyLoader` (``yaml.SafeLoader``
+        with the bounds of :data:`LIMITS`).  A missing ``name`` takes the file's
+        stem.
     check_data : bool
         Also check the data source (dataset loads and carries the channels the
         sensor space needs; the design exists and takes its options).
@@ -705,22 +996,13 @@ def load_config(path: str | Path, *, check_data: bool = True) -> StudyConfig:
     Raises
     ------
     ConfigError
-        Missing or unreadable file, invalid YAML, or any invalid key (one line).
+        Missing, unreadable or oversized file, invalid YAML (a duplicate key,
+        too deep, an alias bomb), or any invalid key (one line).
     """
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: no such study file; see studies/default.yaml for an example")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: unreadable study file ({exc.__class__.__name__})") from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise ConfigError(f"{path}: invalid YAML{where} ({problem}); check indentation and colons") from None
+    raw = _parse_yaml(_read_study_text(path), path)
     if raw is None:
         raw = {}
     if isinstance(raw, dict) and "name" not in raw:

@@ -26,6 +26,7 @@ import yaml
 
 from .config import StudyConfig
 from .errors import PlacementError, PlacementWarning
+from .outputs import check_results_dir, discard_results_dir, prepare_results_dir
 from .sensors import SensorSet
 
 __all__ = ["StudyResult", "load_data", "build_evaluator", "run_study", "REPORT_FILES"]
@@ -213,6 +214,7 @@ def run_study(
     t_start = time.perf_counter()
 
     # 1. data ------------------------------------------------------------------
+    check_results_dir(config.results_dir())  # a folder we may not write: refused before any work
     t = time.perf_counter()
     signals, data_text = load_data(config)
     timings["data"] = time.perf_counter() - t
@@ -262,14 +264,13 @@ def run_study(
 
     # 4. storage and search (the first writes) -----------------------------------
     out = config.results_dir()
-    made_out = not out.exists()
-    out.mkdir(parents=True, exist_ok=True)
+    made_out = prepare_results_dir(out)
     try:
         storage, storage_url = (make_storage or search.make_storage)(config.search.storage, default_path=out / "study.db")
     except PlacementError:
         # A bad storage URL: leave no empty results folder behind.
-        if made_out and not any(out.iterdir()):
-            out.rmdir()
+        if made_out:
+            discard_results_dir(out)
         raise
     t = time.perf_counter()
     with warnings.catch_warnings():

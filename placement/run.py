@@ -1,9 +1,11 @@
 """Command line: ``python -m placement.run study.yaml`` (also the ``placement`` script).
 
 Exit status: 0 done; 2 a user error (bad study file, dataset, storage URL, a stored
-study that does not match), reported in one line on stderr and with nothing
-written; 130 interrupted (the study storage keeps every finished trial, and the
-same command resumes it).  ``--debug`` adds tracebacks.
+study that does not match, a results folder placement must not or cannot write),
+reported in one line on stderr and with nothing written; 1 a fault of the machine
+during the run (disk full, an I/O error), also one line; 130 interrupted (the
+study storage keeps every finished trial, and the same command resumes it).
+``--debug`` adds tracebacks.
 """
 
 from __future__ import annotations
@@ -17,6 +19,15 @@ from typing import Sequence
 from .errors import PlacementError
 
 __all__ = ["main", "console", "build_parser"]
+
+#: Longest error line printed: a message may quote user input, and stderr is for people.
+_MAX_LINE = 500
+
+
+def _one_line(exc: BaseException) -> str:
+    """The first line of an error message, cut to ``_MAX_LINE`` characters."""
+    text = str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
+    return text if len(text) <= _MAX_LINE else text[:_MAX_LINE] + "…"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -54,20 +65,34 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     t0 = time.perf_counter()
     try:
-        from .config import load_config
+        from .config import config_warnings, load_config
+        from .outputs import check_results_dir
         from .pipeline import run_study
         from .report.summary import front_text
         from .workers import cli_hooks
 
         config = load_config(args.study).with_overrides(n_trials=args.n_trials, seed=args.seed, out=args.out, storage=args.storage)
+        # Before the storage is resolved: an unwritable folder is reported as such, not
+        # as a storage that cannot be opened, and before any simulation runs.
+        check_results_dir(config.results_dir())
+        for warning in config_warnings(config):
+            print(f"placement: warning: {warning}", file=sys.stderr, flush=True)
         say(f"study {config.name}: {config.search.n_trials} trials, sampler {config.search.sampler}, results in {config.results_dir()}")
         hooks = cli_hooks(config, workers=args.workers, report_only=args.report_only, heartbeat=args.heartbeat)
         result = run_study(config, fresh=args.fresh, progress=not (args.no_progress or args.quiet), debug=args.debug, log=say, **hooks)
     except PlacementError as exc:
         if args.debug:
             raise
-        print(f"placement: error: {str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__}", file=sys.stderr)
+        print(f"placement: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        # The machine failed the run (disk full, I/O error, a folder removed under it):
+        # not the user's input, but still one line; --debug shows where.
+        if args.debug:
+            raise
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        print(f"placement: error: the machine failed the run: {exc.strerror or _one_line(exc)}{where}; --debug shows the traceback", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(
             "\nplacement: interrupted; finished trials are kept in the study storage, run the same command again to resume",

@@ -181,7 +181,7 @@ def test_a_failed_report_leaves_nothing_half_written(tmp_path: Path, monkeypatch
     out = tmp_path / "out"
     with pytest.raises(RuntimeError, match="disk full"):
         main([str(TINY), "--out", str(out), "--n-trials", "3", "--no-progress", "--quiet", "--storage", "memory"])
-    assert sorted(p.name for p in out.iterdir()) == []  # no tables, no temporary folder
+    assert sorted(p.name for p in out.iterdir()) == [".placement"]  # the folder's marker; no tables, no temporary folder
 
 
 def test_interrupt_exits_130_with_a_resume_note(tmp_path: Path, monkeypatch, capsys) -> None:
