@@ -959,20 +959,22 @@ def _read_study_text(path: Path) -> str:
 
 def _parse_yaml(text: str, path: Path) -> Any:
     """``text`` parsed with :class:`StudyLoader`; every failure is one ConfigError line."""
-    loader = StudyLoader(text)
+    loader = None
     try:
+        loader = StudyLoader(text)  # the reader refuses control characters already here
         return loader.get_single_data()
     except _Refused as exc:
         raise ConfigError(f"{path}: {exc.problem}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or "invalid YAML"
+        problem = getattr(exc, "problem", None) or _clip(str(exc)) or "invalid YAML"
         raise ConfigError(f"{path}: invalid YAML{where} ({_clip(str(problem), 120)}); check indentation and colons") from None
     except Exception as exc:  # a tag's constructor on a bad value (!!int x, !!timestamp 2020-13-45)
         raise ConfigError(f"{path}: invalid YAML value ({exc.__class__.__name__}: {_clip(str(exc), 120)}); check tagged values (!!…)") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def load_config(path: str | Path, *, check_data: bool = True) -> StudyConfig:
