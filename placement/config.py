@@ -464,7 +464,7 @@ class StudyConfig(_Model):
             raise ConfigError(f"--n-trials: must be >= 1, got {n_trials}")
         if seed is not None and seed < 0:
             raise ConfigError(f"--seed: must be >= 0, got {seed}")
-        if out is not None:
+        if out:
             check_out_path(out, "--out")
         return new
 
@@ -827,7 +827,7 @@ def parse_config(raw: Any, *, base_dir: str | Path | None = None, check_data: bo
         config = StudyConfig.model_validate(raw)
     except ValidationError as exc:
         raise ConfigError(_describe_error(exc.errors()[0])) from None
-    if config.report.out is not None:
+    if config.report.out:  # empty: the default results/<name>
         check_out_path(config.report.out, "report.out")
     if check_data:
         _check_semantics(config)

@@ -40,6 +40,11 @@ _MARKER_TEXT = "This folder holds the results of a placement study; placement ma
 _FIX = "choose another folder with --out (or report.out)"
 
 
+def _shown(text: str, limit: int = 80) -> str:
+    """``repr(text)`` cut to ``limit`` characters: a path in a message may be user input of any length."""
+    return repr(text) if len(text) <= limit else f"{text[:limit]!r}… ({len(text):,} characters)"
+
+
 def _name_max(folder: Path) -> int:
     """Longest file name (bytes) the file system of ``folder`` holds; 255 where unknown."""
     try:
@@ -71,11 +76,15 @@ def check_out_path(out: str | Path, key: str = "report.out") -> None:
         raise ConfigError(f"{key}: must name a folder, got an empty path; e.g. results/my_study")
     if "\x00" in text:
         raise ConfigError(f"{key}: a folder name cannot contain a NUL character; e.g. results/my_study")
-    resolved = Path(text).expanduser().resolve()
+    try:
+        resolved = Path(text).expanduser().resolve()
+        home = Path.home().resolve()
+    except (OSError, RuntimeError) as exc:  # a symlink loop, an unknown ~user
+        raise ConfigError(f"{key}: {_shown(text)} cannot be resolved ({exc.__class__.__name__}); give a plain folder path") from None
     if resolved == Path(resolved.anchor):
-        raise ConfigError(f"{key}: {text!r} is the root of the file system; give the study a folder of its own, e.g. results/my_study")
-    if resolved == Path.home().resolve():
-        raise ConfigError(f"{key}: {text!r} is the home folder itself; give the study a folder of its own, e.g. ~/results/my_study")
+        raise ConfigError(f"{key}: {_shown(text)} is the root of the file system; give the study a folder of its own, e.g. results/my_study")
+    if resolved == home:
+        raise ConfigError(f"{key}: {_shown(text)} is the home folder itself; give the study a folder of its own, e.g. ~/results/my_study")
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -136,14 +145,14 @@ def check_results_dir(path: str | Path) -> None:
         limit = _name_max(existing)
         for part in path.relative_to(existing).parts:
             if len(os.fsencode(part)) > limit:
-                raise ConfigError(f"results folder: the name {part[:40]!r}… is longer than the {limit} bytes the file system holds; {_FIX}")
+                raise ConfigError(f"results folder: the name {_shown(part, 40)} is longer than the {limit} bytes the file system holds; {_FIX}")
     else:
         try:
             foreign = _foreign_entries(path)
         except OSError as exc:
             raise ConfigError(f"results folder {path} cannot be read: {_strerror(exc)}; {_FIX}") from None
         if foreign is not None:
-            shown = ", ".join(repr(n[:40]) for n in foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+            shown = ", ".join(_shown(n, 40) for n in foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
             raise ConfigError(
                 f"results folder {path} holds files placement did not write ({shown}); "
                 f"{_FIX}: a new or empty one, or a results folder of placement's"
