@@ -289,11 +289,10 @@ def _readonly_command(folder: Path, argv: list[str], cwd: Path) -> subprocess.Co
     # root ignores permissions: mount a read-only tmpfs over the folder, in a mount
     # namespace of the child's own (nothing changes for the rest of the machine).
     unshare = shutil.which("unshare")
-    probe = subprocess.run([unshare or "unshare", "--mount", "sh", "-c", 'mount -t tmpfs -o ro tmpfs "$0"', str(folder)], capture_output=True) if unshare else None
-    if probe is None or probe.returncode != 0:
+    mount_ro = [str(unshare), "--mount", "sh", "-c", 'mount -t tmpfs -o ro tmpfs "$0" && exec "$@"', str(folder)]
+    if unshare is None or subprocess.run([*mount_ro, "true"], capture_output=True).returncode != 0:
         pytest.skip("running as root without mount namespaces (unshare --mount): no way to make a read-only folder here")
-    script = 'mount -t tmpfs -o ro tmpfs "$0" && exec "$@"'
-    return subprocess.run([unshare, "--mount", "sh", "-c", script, str(folder), *cli], cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
+    return subprocess.run([*mount_ro, *cli], cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
 
 
 @pytest.mark.parametrize("storage", [None, "memory"])
