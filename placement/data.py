@@ -33,9 +33,9 @@ post-processor or rig logger can write:
     the measured forces ``Fx, Fy, Fz`` in N (``Fz`` defaults to ``load_N``).
     Optional derived columns: ``contact_half_length_m``, ``deflection_m``,
     ``rolling_radius_m``, ``liner_radius_m``, ``spin_rad_s``.  Without
-    ``spin_rad_s`` the spin is ``V (1 + κ) / R_e`` with ``R_e`` from
-    ``rolling_radius_m`` or, lacking that, the embedded 205/55 R16's unloaded
-    radius less a third of the deflection; unknown lengths stay NaN.
+    ``spin_rad_s`` the spin is ``V (1 + κ) / R_e`` with the nominal rolling radius
+    ``names.NOMINAL_ROLLING_RADIUS_M`` (never a true deflection); without
+    ``liner_radius_m``, ``names.NOMINAL_LINER_RADIUS_M``; unknown lengths stay NaN.
 """
 
 from __future__ import annotations
@@ -422,26 +422,16 @@ def read_long_csv(signals_csv: str | os.PathLike, conditions_csv: str | os.PathL
 
     conditions = pd.DataFrame({c: cond[c] if c in cond else RATED_CONDITIONS[c] for c in CONDITION_COLUMNS})
     forces = pd.DataFrame({"Fx": cond["Fx"], "Fy": cond["Fy"], "Fz": cond["Fz"] if "Fz" in cond else conditions["load_N"]})
+    # Derived quantities: the export's own where given, else what the car knows.  An
+    # unknown deflection, rolling radius or contact length (oracles) stays NaN; the
+    # spin follows from the wheel speed with the nominal rolling radius, never from a
+    # true deflection (placement.features.measurable_geometry, the same rule).
     nan = np.full(len(conds), np.nan)
-    deflection = cond["deflection_m"].to_numpy() if "deflection_m" in cond else nan
-    if "rolling_radius_m" in cond:
-        rolling = cond["rolling_radius_m"].to_numpy()
-    else:
-        rolling = _R0_M - np.nan_to_num(deflection, nan=0.0) / 3.0
-    spin = (
-        cond["spin_rad_s"].to_numpy()
-        if "spin_rad_s" in cond
-        else conditions["speed_kmh"].to_numpy() / 3.6 * (1.0 + conditions["slip_ratio"].to_numpy()) / rolling
-    )
-    derived = pd.DataFrame(
-        {
-            "contact_half_length_m": cond["contact_half_length_m"].to_numpy() if "contact_half_length_m" in cond else nan,
-            "deflection_m": deflection,
-            "spin_rad_s": spin,
-            "rolling_radius_m": rolling,
-            "liner_radius_m": cond["liner_radius_m"].to_numpy() if "liner_radius_m" in cond else np.full(len(conds), _RB_M),
-        }
-    )
+    given = {c: cond[c].to_numpy(dtype=float) for c in DERIVED_COLUMNS if c in cond}
+    derived = pd.DataFrame({c: given.get(c, nan) for c in DERIVED_COLUMNS})
+    from .features import measurable_geometry  # local: keeps this module free of scipy
+
+    derived[["spin_rad_s", "liner_radius_m"]] = measurable_geometry(derived, conditions)[["spin_rad_s", "liner_radius_m"]].to_numpy()
     return Signals(
         values=values,
         angle=np.radians(angles),

@@ -169,6 +169,12 @@ class EvaluatorSettings:
         BLAS/LAPACK threads while fitting (``threadpoolctl``); default 1, because the
         inner loop's matrices (~200 × 200) lose to threading overhead, most of all on
         a loaded machine or with several search workers.  None leaves BLAS alone.
+    windows : {"estimated", "rated", "oracle"}
+        Where feature windows and sub-area edges come from
+        (:mod:`placement.features`): each measured curve's own contact-length
+        estimate (default), the rated contact length, or the simulator's true one
+        (``"oracle"``: the car does not know it; for comparison only).  Use the
+        same for :func:`feature_indices`.
     """
 
     targets: tuple[str, ...] = ("Fx", "Fy")
@@ -186,6 +192,7 @@ class EvaluatorSettings:
     seed: int = 0
     feature_kinds: tuple[str, ...] | None = None
     blas_threads: int | None = 1
+    windows: str = "estimated"
 
     def __post_init__(self) -> None:
         targets = (self.targets,) if isinstance(self.targets, str) else tuple(self.targets)
@@ -208,6 +215,10 @@ class EvaluatorSettings:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
                 raise ConfigError(f"evaluator.{name}: expected an integer >= {minimum}, got {value!r}")
+        from .features import WINDOW_MODES
+
+        if self.windows not in WINDOW_MODES:
+            raise ConfigError(f"evaluator.windows: unknown {self.windows!r}; use one of {list(WINDOW_MODES)} ('estimated' is measurable)")
         if self.split not in ("holdout", "kfold"):
             raise ConfigError(f"evaluator.split: unknown {self.split!r}; use 'holdout' or 'kfold'")
         if not (0.0 < float(self.test_fraction) < 1.0):
@@ -377,8 +388,9 @@ class Evaluator:
         )
         self._estimator = self._make_estimator(estimator)
         self._scores = self._make_scores(indices)
-        self._spin = signals.derived["spin_rad_s"].to_numpy(dtype=float)
-        self._radius = signals.derived["liner_radius_m"].to_numpy(dtype=float)
+        self._geometry = self._make_geometry()
+        self._spin = self._geometry["spin_rad_s"].to_numpy(dtype=float)
+        self._radius = self._geometry["liner_radius_m"].to_numpy(dtype=float)
         self._passages: dict[tuple[str, str, int], _Block] = {}
         self._blocks: dict[tuple[str, str, int], _Block] = {}
         self._results: dict[str, EvaluationResult] = {}
@@ -390,6 +402,20 @@ class Evaluator:
             self._blas = ThreadpoolController()  # inspecting the loaded libraries once; limit() is then cheap
 
     # ----------------------------------------------------------------- set-up
+    def _make_geometry(self) -> pd.DataFrame:
+        """What the extraction may read per condition: measurable spin and radius,
+        plus the true derived lengths in oracle mode only."""
+        from .features import measurable_geometry
+
+        sig = self.signals
+        geometry = measurable_geometry(sig.derived, sig.conditions)
+        if self.settings.noise and not np.isfinite(geometry["spin_rad_s"].to_numpy()).all():
+            row = int(np.flatnonzero(~np.isfinite(geometry["spin_rad_s"].to_numpy()))[0])
+            raise DataError(f"Evaluator: no spin_rad_s and no speed_kmh/slip_ratio at condition row {row}; the sensor noise needs the wheel spin")
+        if self.settings.windows == "oracle":
+            return sig.derived.assign(**{c: geometry[c].to_numpy() for c in geometry.columns})
+        return geometry
+
     def _make_estimator(self, estimator: BaseEstimator | None) -> BaseEstimator:
         if estimator is not None:
             return clone(estimator)
@@ -491,10 +517,10 @@ class Evaluator:
         from .features import extract_channel
 
         sig = self.signals
-        kwargs = {"position": position, "response": response, "angle": sig.angle, "warn": False}
+        kwargs = {"position": position, "response": response, "angle": sig.angle, "warn": False, "windows": self.settings.windows}
         if sd is None or np.ptp(sd) <= 1e-12 * np.max(sd):
             level = None if sd is None else float(np.max(sd))
-            names, values, found = extract_channel(curves, derived=sig.derived, noise_sd=level, **kwargs)
+            names, values, found = extract_channel(curves, derived=self._geometry, noise_sd=level, **kwargs)
             counts["FeatureWarning"] += int(sum(found.values()))
             return list(names), np.array(values, dtype=float)
         band = np.floor(np.log(sd / np.min(sd)) / np.log(_SD_BAND)).astype(int)
@@ -503,7 +529,7 @@ class Evaluator:
         for b in np.unique(band):
             rows = np.flatnonzero(band == b)
             names, part, found = extract_channel(
-                curves[rows], derived=sig.derived.iloc[rows].reset_index(drop=True), noise_sd=float(sd[rows].max()), **kwargs
+                curves[rows], derived=self._geometry.iloc[rows].reset_index(drop=True), noise_sd=float(sd[rows].max()), **kwargs
             )
             counts["FeatureWarning"] += int(sum(found.values()))
             if values is None:
@@ -701,6 +727,7 @@ def feature_indices(
     n_nodes: int = 5,
     n_samples: int = 512,
     signals: Signals | None = None,
+    windows: str = "estimated",
 ) -> pd.DataFrame:
     """First-order MDRM indices of every clean feature, once per study.
 
@@ -719,6 +746,9 @@ def feature_indices(
     signals : Signals, optional
         Signals already simulated or measured at the design runs, in the design's
         row order (``placement.sensitivity.design(inputs, n_nodes=n_nodes)``).
+    windows : {"estimated", "rated", "oracle"}
+        Feature windows as in :class:`EvaluatorSettings` (pass the evaluator's, so
+        that the indices describe the features the inner loop selects from).
 
     Returns
     -------
@@ -730,10 +760,14 @@ def feature_indices(
     Raises
     ------
     ConfigError
-        Unknown input names, or ``signals`` whose rows do not match the design.
+        Unknown input names, ``signals`` whose rows do not match the design, or an
+        unknown ``windows``.
     """
     from . import sensitivity
-    from .features import extract
+    from .features import WINDOW_MODES, extract
+
+    if windows not in WINDOW_MODES:
+        raise ConfigError(f"feature_indices: unknown windows {windows!r}; use one of {list(WINDOW_MODES)}")
 
     bad = [k for k in inputs if k not in CONDITION_COLUMNS]
     if bad:
@@ -745,7 +779,7 @@ def feature_indices(
         signals = sensitivity.simulate_design(runs, model, n_samples=n_samples, signals=signals)
     except DataError as exc:
         raise ConfigError(f"feature_indices: {exc}") from None
-    bank = extract(signals)
+    bank = extract(signals, windows=windows)
     Y = pd.DataFrame(np.asarray(bank.values, dtype=float), columns=list(bank.names))
     result = sensitivity.analyze(runs, Y)
     return pd.DataFrame(

@@ -8,17 +8,63 @@ characteristic values of the reference paper (Zhang et al. 2025, §5.1–5.2: ``
 ``h1 … h5``, ``S``, ``S1``, ``S2``) plus robust values that are defined on every
 normal curve (sub-area extremes and means, contact-length estimates).
 
-Geometry per condition (from ``Signals.derived``): contact half-length ``a``
-(``contact_half_length_m``), liner radius ``R`` (``liner_radius_m``), spin ``Ω``
-(``spin_rad_s``).  Lengths are arcs along the liner in mm, ``τ · R · 1000``.
+Windows: what the extraction may know
+-------------------------------------
+Features see only what a car measures (DESIGN.md, "measurable"): the channel's own
+curve, the wheel spin ``Ω`` (``spin_rad_s``: a wheel-speed sensor; where a dataset
+has none, :func:`measurable_geometry` derives it from speed and slip ratio with the
+nominal rolling radius) and the tire's nominal geometry (liner radius ``R``,
+``liner_radius_m``, by default :data:`~placement.names.NOMINAL_LINER_RADIUS_M`).
+Lengths are arcs along the liner in mm, ``τ · R · 1000``.  Where the windows and
+sub-area edges sit is set by a contact half-length ``a`` whose source is the
+``windows`` mode:
+
+``"estimated"`` (default, measurable)
+    Two passes.  The curve is first read on the rated windows; the contact edges
+    are located on the curve itself, by the cues :data:`LENGTH_CUES` lists for its
+    response, and the curve is read again on windows of the half-length found.
+    The cues follow the mechanism: in the patch the belt is flat against the road
+    and it bends sharply at the entry and exit, so the radial acceleration ``A1``
+    (curvature change times Ω²), the strains ``LE1 LE2 LE3`` (bending at the liner's
+    offset from the neutral line), the radial displacement ``U1`` (the flat's
+    edges are its steepest points) and the circumferential acceleration ``A2`` of
+    the liner point (its sharp turns at entry and exit) show the edges at every
+    position.  ``A3``, ``U2``, ``U3`` are shear- and translation-driven (the belt's
+    rigid shift spreads over the revolution) and keep the rated windows.  Cues:
+    ``peaks``, the outermost strong extrema before and after the centre (the
+    ``contact_len`` rule), and ``slope``, the steepest points on either side (the
+    ``contact_len_slope`` rule; a step between neighbouring samples must exceed
+    :data:`SLOPE_NOISE_FACTOR` · √2 σ).  The first cue that is found and plausible
+    wins; plausible is a half-length within :data:`PLAUSIBLE_HALF_LENGTH` (0.5–1.5)
+    rated half-lengths and a patch centre within :data:`MAX_CENTRE_OFFSET` (¼) of
+    the half-length from ``τ = 0``.  A condition whose curve gives none (flat,
+    noisy, implausible) keeps the rated windows and is counted ``rated_window``.
+    The estimate is the patch *as this position sees it*: at the sidewalls and rims
+    about 0.86 of the crown's true length (the footprint is shorter off the
+    centre line), at the crown 0.95 (slopes) to 1.06 (peaks).  On the embedded
+    model's extended design with measured noise the estimate correlates with the
+    true 2a at 0.9–1.0 for these responses (``benchmarks/bench_windows.py``).
+    Only the channel's own curve is read, so features stay cacheable per channel.
+``"rated"`` (measurable)
+    ``a`` = :data:`~placement.names.RATED_CONTACT_HALF_LENGTH_M` (74 mm: 2a = 148 mm
+    at 4821 N and 0.24 MPa, the paper's Table 1) for every condition.
+``"oracle"`` (not measurable; for comparison with earlier results only)
+    ``a`` = the simulator's true ``contact_half_length_m`` (it tracks Fz with a
+    correlation of 0.97: the windows hand the estimator the load); where it is
+    unknown, ``|τ| ≤ FALLBACK_WINDOW_RAD`` and the sub-area features are NaN
+    (``no_contact_length``).  The true length is never itself a feature
+    (``window_half_len`` is NaN).
+
+In ``"estimated"`` and ``"rated"`` modes nothing reads ``contact_half_length_m``,
+``deflection_m`` or ``rolling_radius_m``: a dataset with true, constant or absent
+(NaN) values there gives identical features.
 
 * ground-deformation window: ``|τ| ≤ τ_w = f · a / R`` (at most π/2), with ``f`` from
   :data:`WINDOW_FACTOR` by response kind: 2.5 for accelerations and strains, whose
   structure sits at the contact edges, 6 for displacements, which reach broad
   extremes farther out (the embedded model's crown U2 peaks near ±4 a, ±55°, as
   the paper's Fig. 9 shows them beyond sub-areas A and C; a peak's prominence is
-  measured inside the window, so the window must reach well past it); where ``a`` is unknown,
-  ``|τ| ≤ FALLBACK_WINDOW_RAD`` and the sub-area features are NaN;
+  measured inside the window, so the window must reach well past it);
 * sub-areas: ``A`` entry ``[-τ_w, -a/R]``, ``B`` contact ``[-a/R, a/R]``, ``C`` exit
   ``[a/R, τ_w]``;
 * baseline region: ``|τ| ≥ BASELINE_FROM_RAD`` (the quarter revolution around the top).
@@ -63,6 +109,10 @@ name                   unit    meaning
 ``contact_len_slope``  mm      contact-length estimate from slopes: distance between the
                                steepest points on the entry and on the exit side (the
                                edges of the flat patch in U1, LE curves)
+``window_half_len``    mm      the contact half-length ``a`` the windows and sub-areas
+                               of this curve were cut with: the curve's own estimate,
+                               or 74 where it fell back (``rated_window``) and in
+                               rated mode; NaN in oracle mode
 ``*_n``                –, mm   accelerations only: every amplitude feature above (h0…h5,
                                max, min, ptp, sub-area max/min/mean) divided by ``Ω²R``;
                                ``auc_n`` in mm
@@ -101,7 +151,9 @@ Every feature that cannot be found is NaN, and the curve is counted under a reas
 ``fewer_extrema``     fewer than ``N_EXTREMA`` significant extrema: the empty slots NaN
 ``no_contact_peaks``  no strong extremum on the entry or on the exit side
 ``no_baseline``       no finite sample in the baseline region: ``h0``, ``auc`` NaN
-``no_contact_length`` ``a`` unknown: sub-area features NaN
+``no_contact_length`` ``a`` unknown (oracle mode only): sub-area features NaN
+``rated_window``      estimated mode: the curve showed no plausible contact length,
+                      so it was read on the rated windows (no feature is NaN for it)
 ``no_radius``         ``R`` unknown: every mm feature NaN (``*_n`` too)
 ``no_spin``           ``Ω`` unknown: every ``*_n`` feature NaN
 
@@ -123,7 +175,14 @@ import pandas as pd
 from scipy.signal import find_peaks
 
 from .errors import ConfigError, DataError, FeatureWarning
-from .names import POSITIONS, RESPONSE_KIND, RESPONSES
+from .names import (
+    NOMINAL_LINER_RADIUS_M,
+    NOMINAL_ROLLING_RADIUS_M,
+    POSITIONS,
+    RATED_CONTACT_HALF_LENGTH_M,
+    RESPONSE_KIND,
+    RESPONSES,
+)
 
 __all__ = [
     "FeatureBank",
@@ -131,6 +190,12 @@ __all__ = [
     "extract",
     "extract_channel",
     "feature_names",
+    "measurable_geometry",
+    "WINDOW_MODES",
+    "LENGTH_CUES",
+    "PLAUSIBLE_HALF_LENGTH",
+    "MAX_CENTRE_OFFSET",
+    "SLOPE_NOISE_FACTOR",
     "N_EXTREMA",
     "WINDOW_FACTOR",
     "STRONG_FRACTION",
@@ -165,6 +230,34 @@ REL_PROMINENCE = 0.01
 #: Smallest structure taken as real, per response kind, in SI units: far below any
 #: sensor's noise, far above round-off of physically zero channels.
 RESOLUTION: dict[str, float] = {"acceleration": 1e-6, "strain": 1e-12, "displacement": 1e-12}
+
+#: Where the windows and sub-area edges come from (see the module docstring).
+WINDOW_MODES: tuple[str, ...] = ("estimated", "rated", "oracle")
+#: Per response, the cues of its own curve that locate the contact edges, in order of
+#: trust; a response not listed never shows the patch reliably and keeps the rated
+#: windows in ``"estimated"`` mode.  ``"peaks"``: the outermost strong extrema before
+#: and after the centre (``contact_len``); ``"slope"``: the steepest points on the entry
+#: and exit side (``contact_len_slope``).  Why these (module docstring, "Windows"):
+#: the belt is flat in the patch and bends sharply at its edges, which the radial
+#: acceleration, the strains and the radial displacement of every position follow.
+LENGTH_CUES: dict[str, tuple[str, ...]] = {
+    "A1": ("slope", "peaks"),
+    "A2": ("peaks", "slope"),
+    "LE1": ("slope", "peaks"),
+    "LE2": ("peaks", "slope"),
+    "LE3": ("slope",),
+    "U1": ("slope",),
+}
+#: An estimated half-length is plausible inside this range, in rated half-lengths
+#: (37–111 mm for the 205/55 R16; the extended design's true 47–100 mm lie inside).
+PLAUSIBLE_HALF_LENGTH: tuple[float, float] = (0.5, 1.5)
+#: ... and when the estimated patch centre is within this fraction of its
+#: half-length of the contact centre (a slip angle shifts the patch a little, not more).
+MAX_CENTRE_OFFSET = 0.25
+#: A steepest point counts as a contact edge when its step between neighbouring
+#: samples exceeds this many standard deviations of a white-noise difference
+#: (√2 σ): the largest of ~150 such differences on one side of a window is about 3.
+SLOPE_NOISE_FACTOR = 5.0
 
 _MAD_TO_SD = 1.482602218505602  # 1 / Φ⁻¹(3/4): MAD of a normal to its σ
 _D2_SD = np.sqrt(6.0)  # sd of a second difference of white noise, in σ
@@ -219,7 +312,7 @@ def _base_names(k: int) -> tuple[list[str], list[str]]:
     area = [f"{a}_{s}" for a in _AREAS for s in ("max", "max_at", "min", "min_at", "mean")]
     names = (
         ["h0"] + slots_h + slots_t + gaps + ["n_extrema", "S", "S1", "S2", "max", "max_at", "min", "min_at", "ptp"]
-        + area + ["auc", "contact_len", "contact_len_slope"]
+        + area + ["auc", "contact_len", "contact_len_slope", "window_half_len"]
     )
     amplitude = ["h0"] + slots_h + ["max", "min", "ptp"] + _AMPLITUDE_AREA + ["auc"]
     return names, amplitude
@@ -231,7 +324,7 @@ def feature_names(position: str, response: str, *, options: FeatureOptions | Non
     Returns
     -------
     list of str
-        ``"{position}.{response}.{feature}"``; 42 names, 61 for an acceleration
+        ``"{position}.{response}.{feature}"``; 43 names, 62 for an acceleration
         (with the default five extremum slots).
     """
     _check_channel(position, response)
@@ -368,6 +461,7 @@ def extract_channel(
     noise_sd: float | np.ndarray | None = None,
     options: FeatureOptions | None = None,
     warn: bool = True,
+    windows: str = "estimated",
 ) -> tuple[list[str], np.ndarray, Counter]:
     """Characteristic values of one channel's curves, all conditions at once.
 
@@ -381,8 +475,11 @@ def extract_channel(
     angle : ndarray, shape (n_samples,)
         Wheel angle τ in rad, increasing, contact centre at 0, entry at τ < 0.
     derived : DataFrame
-        Per-condition ``contact_half_length_m``, ``liner_radius_m`` and
-        ``spin_rad_s`` (as in :attr:`placement.data.Signals.derived`), n_conditions rows.
+        Per-condition geometry, n_conditions rows (as in
+        :attr:`placement.data.Signals.derived` or :func:`measurable_geometry`):
+        ``spin_rad_s`` (NaN where unknown) and ``liner_radius_m`` (NaN: the nominal
+        :data:`~placement.names.NOMINAL_LINER_RADIUS_M`, except in oracle mode);
+        ``contact_half_length_m`` is read only with ``windows="oracle"``.
     noise_sd : float or ndarray of shape (n_conditions,), optional
         White-noise standard deviation of the curves in their unit, one for all or
         one per condition (an accelerometer's grows with Ω²R); by default estimated
@@ -392,6 +489,10 @@ def extract_channel(
         Tuning constants; the defaults reproduce the module constants.
     warn : bool
         Issue one :class:`FeatureWarning` summarising the NaN counts (default).
+    windows : {"estimated", "rated", "oracle"}
+        Where the window and sub-area edges come from (module docstring):
+        estimated from this curve (default), the rated contact length, or the
+        true ``contact_half_length_m`` (an oracle: the car does not know it).
 
     Returns
     -------
@@ -406,14 +507,15 @@ def extract_channel(
     Raises
     ------
     ConfigError
-        Unknown position or response, or a negative / non-finite ``noise_sd``.
+        Unknown position, response or ``windows``, or a negative / non-finite ``noise_sd``.
     DataError
         Shapes of ``curves``, ``angle`` and ``derived`` disagree, ``angle`` is not
         increasing, or ``derived`` lacks a column.
     """
     opts = options or _DEFAULT_OPTIONS
     names = feature_names(position, response, options=opts)
-    y, x, a, radius, spin = _validate(curves, angle, derived, position, response)
+    _check_windows(windows)
+    y, x, a, radius, spin = _validate(curves, angle, derived, position, response, windows)
     if noise_sd is not None:
         sd = np.asarray(noise_sd, dtype=np.float64)
         if sd.shape not in ((), (y.shape[0],)) or not np.all(np.isfinite(sd) & (sd >= 0)):
@@ -422,15 +524,28 @@ def extract_channel(
             )
         noise_sd = np.broadcast_to(sd, (y.shape[0],))
     with np.errstate(invalid="ignore", divide="ignore"):  # 0/0 only where the result is blanked to NaN
-        values, counts = _extract(y, x, a, radius, spin, RESPONSE_KIND[response], noise_sd, opts)
+        if windows == "estimated" and response in LENGTH_CUES:
+            values, counts = _extract_estimated(y, x, radius, spin, response, noise_sd, opts)
+        else:
+            values, counts, _ = _extract(y, x, a, radius, spin, RESPONSE_KIND[response], noise_sd, opts, oracle=windows == "oracle")
     if warn and counts:
         _warn({f"{position}.{response}:{k}": v for k, v in counts.items()}, len(y), stacklevel=3)
     return names, values, counts
 
 
+def _check_windows(windows: str) -> None:
+    if windows not in WINDOW_MODES:
+        raise ConfigError(f"windows: unknown {windows!r}; use one of {list(WINDOW_MODES)} ('estimated' is measurable, 'oracle' is not)")
+
+
 def _validate(
-    curves: np.ndarray, angle: np.ndarray, derived: pd.DataFrame, position: str, response: str
+    curves: np.ndarray, angle: np.ndarray, derived: pd.DataFrame, position: str, response: str, windows: str
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Checked float64 curves and grid, and the geometry per condition the mode may read.
+
+    Returns ``(y, x, a, radius, spin)``; ``a`` (m) is the true half-length in oracle
+    mode and the rated one otherwise (the estimated mode starts from it).
+    """
     where = f"{position}.{response}"
     y = np.asarray(curves)
     if y.ndim != 2:
@@ -443,13 +558,20 @@ def _validate(
         raise DataError(f"{where}: angle has shape {x.shape}, expected ({y.shape[1]},) to match the curves")
     if x.size < 8 or not np.all(np.isfinite(x)) or np.any(np.diff(x) <= 0):
         raise DataError(f"{where}: angle must be at least 8 finite, increasing values in rad")
-    cols = ("contact_half_length_m", "liner_radius_m", "spin_rad_s")
+    oracle = windows == "oracle"
+    # The measurable modes never touch the true contact length: not even its column.
+    cols = ("contact_half_length_m", "liner_radius_m", "spin_rad_s") if oracle else ("liner_radius_m", "spin_rad_s")
     missing = [c for c in cols if c not in getattr(derived, "columns", ())]
     if missing:
-        raise DataError(f"{where}: derived lacks columns {missing}; pass Signals.derived")
+        raise DataError(f"{where}: derived lacks columns {missing}; pass Signals.derived or features.measurable_geometry(...)")
     if len(derived) != y.shape[0]:
         raise DataError(f"{where}: derived has {len(derived)} rows for {y.shape[0]} conditions")
-    a, radius, spin = (derived[c].to_numpy(dtype=np.float64, na_value=np.nan) for c in cols)
+    radius, spin = (derived[c].to_numpy(dtype=np.float64, na_value=np.nan) for c in ("liner_radius_m", "spin_rad_s"))
+    if oracle:
+        a = derived["contact_half_length_m"].to_numpy(dtype=np.float64, na_value=np.nan)
+    else:
+        a = np.full(y.shape[0], RATED_CONTACT_HALF_LENGTH_M)
+        radius = np.where(np.isfinite(radius) & (radius > 0), radius, NOMINAL_LINER_RADIUS_M)
     return y, x, a, radius, spin
 
 
@@ -472,7 +594,17 @@ def _extract(
     kind: str,
     noise_sd: np.ndarray | None,
     opts: FeatureOptions,
-) -> tuple[np.ndarray, Counter]:
+    *,
+    oracle: bool,
+) -> tuple[np.ndarray, Counter, dict[str, np.ndarray]]:
+    """Features of curves ``y_all`` (n, m) read on the windows of half-lengths ``a`` (m).
+
+    Returns the values, the NaN counts and the contact-edge cues of each curve
+    (:func:`_half_length_estimate` reads them): ``peaks_entry, peaks_exit,
+    slope_entry, slope_exit`` in rad (NaN where not found), ``slope_step`` the
+    smaller of the two steepest steps between neighbouring samples and
+    ``edge_thr`` the step a real edge must exceed, in the curve's unit.
+    """
     n, m = y_all.shape
     k = opts.n_extrema
     counts: Counter = Counter()
@@ -480,7 +612,7 @@ def _extract(
     col = {name: i for i, name in enumerate(base)}
     out = np.full((n, len(base)), np.nan)
     if n == 0:
-        return _with_normalised(out, col, amplitude, kind, spin, radius, counts), counts
+        return _with_normalised(out, col, amplitude, kind, spin, radius, counts), counts, {}
 
     # ---- curve health: inf poisons everything, NaN only what it touches.
     if np.isfinite(y_all).all():
@@ -666,8 +798,20 @@ def _extract(
     slope = np.abs(np.diff(y, axis=1)) / np.diff(x)
     mid = 0.5 * (x[1:] + x[:-1])
     inner = np.where(known_a, 0.5 * np.nan_to_num(half), 0.0)  # skip the patch's middle half
-    steep = _area_extreme(mid, (slope,), np.column_stack([-tau_w, inner]), np.column_stack([-inner, tau_w]))[0][1]
+    steep_val, steep = _area_extreme(mid, (slope,), np.column_stack([-tau_w, inner]), np.column_stack([-inner, tau_w]))[0]
     out[:, col["contact_len_slope"]] = (steep[:, 1] - steep[:, 0]) * mm
+    # The oracle length is never itself a feature: only its windows are oracle.
+    out[:, col["window_half_len"]] = np.nan if oracle else 1e3 * a
+    usable = ~bad & ~flat
+    step = float(np.median(np.diff(x_all)))
+    edges = {
+        "peaks_entry": np.where(usable, t_entry, np.nan),
+        "peaks_exit": np.where(usable, t_exit, np.nan),
+        "slope_entry": np.where(usable, steep[:, 0], np.nan),
+        "slope_exit": np.where(usable, steep[:, 1], np.nan),
+        "slope_step": np.where(usable, np.minimum(steep_val[:, 0], steep_val[:, 1]) * step, np.nan),
+        "edge_thr": np.maximum(SLOPE_NOISE_FACTOR * np.sqrt(2.0) * sigma, floor),
+    }
 
     # ---- blank what the curve's defects make unknowable, and count.
     window_cols = [i for name, i in col.items() if name != "h0"]
@@ -696,6 +840,68 @@ def _extract(
     counts["no_radius"] = int((ok & ~np.isfinite(mm)).sum())
     values = _with_normalised(out, col, amplitude, kind, spin, radius, counts, ok)
     counts = Counter({key: v for key, v in counts.items() if v})
+    return values, counts, edges
+
+
+def _half_length_estimate(edges: Mapping[str, np.ndarray], cues: Sequence[str], radius: np.ndarray) -> np.ndarray:
+    """Contact half-length (m) from a curve's own edges, NaN where no cue is plausible.
+
+    The first cue of ``cues`` that is found and plausible wins: both edges found
+    (a slope edge must also step by more than ``edge_thr``), the half-length
+    within :data:`PLAUSIBLE_HALF_LENGTH` rated half-lengths and the patch centre
+    within :data:`MAX_CENTRE_OFFSET` half-lengths of the contact centre.
+    """
+    lo, hi = (f * RATED_CONTACT_HALF_LENGTH_M for f in PLAUSIBLE_HALF_LENGTH)
+    result = np.full(radius.shape, np.nan)
+    for cue in cues:
+        entry, exit_ = edges[f"{cue}_entry"], edges[f"{cue}_exit"]
+        half = 0.5 * (exit_ - entry) * radius
+        centre = 0.5 * (exit_ + entry) * radius
+        ok = np.isfinite(half) & (half >= lo) & (half <= hi) & (np.abs(centre) <= MAX_CENTRE_OFFSET * half)
+        if cue == "slope":
+            ok &= edges["slope_step"] > edges["edge_thr"]
+        take = ok & np.isnan(result)
+        result[take] = half[take]
+    return result
+
+
+def _extract_estimated(
+    y: np.ndarray,
+    x: np.ndarray,
+    radius: np.ndarray,
+    spin: np.ndarray,
+    response: str,
+    noise_sd: np.ndarray | None,
+    opts: FeatureOptions,
+) -> tuple[np.ndarray, Counter]:
+    """Two passes: rated windows, the curve's own contact length, its windows.
+
+    Conditions whose curve gives no plausible length keep the first pass (rated
+    windows) and are counted under ``rated_window``.  Each condition's result
+    depends on its own curve only, so the second pass runs on the others alone.
+    """
+    kind = RESPONSE_KIND[response]
+    rated = np.full(y.shape[0], RATED_CONTACT_HALF_LENGTH_M)
+    values, counts, edges = _extract(y, x, rated, radius, spin, kind, noise_sd, opts, oracle=False)
+    if y.shape[0] == 0:
+        return values, counts
+    a = _half_length_estimate(edges, LENGTH_CUES[response], radius)
+    found = np.isfinite(a)
+    fell_back = int((~found).sum())
+    if found.all() or not found.any():
+        # One pass of either kind covers every row; its counts are the rows' own.
+        if found.any():
+            values, counts, _ = _extract(y, x, a, radius, spin, kind, noise_sd, opts, oracle=False)
+    else:
+        # Counts are totals over rows: re-read both groups to keep each row's own.
+        counts = Counter()
+        for rows, half in ((np.flatnonzero(found), a), (np.flatnonzero(~found), rated)):
+            sd = None if noise_sd is None else noise_sd[rows]
+            part, part_counts, _ = _extract(y[rows], x, half[rows], radius[rows], spin[rows], kind, sd, opts, oracle=False)
+            values[rows] = part
+            counts += part_counts
+    if fell_back:
+        counts["rated_window"] = fell_back
     return values, counts
 
 
@@ -818,12 +1024,52 @@ class FeatureBank:
         return FeatureBank(self.names, self.values[idx], self.channels, self.warning_counts)
 
 
+def measurable_geometry(derived: pd.DataFrame, conditions: pd.DataFrame) -> pd.DataFrame:
+    """Spin and liner radius per condition, from what a car measures or knows.
+
+    Parameters
+    ----------
+    derived : DataFrame
+        :attr:`placement.data.Signals.derived`; only ``spin_rad_s`` (a wheel-speed
+        sensor measures Ω) and ``liner_radius_m`` (nominal geometry) are read,
+        either may be absent or NaN.
+    conditions : DataFrame
+        The operating conditions, same rows; ``speed_kmh`` and ``slip_ratio`` give
+        Ω where ``spin_rad_s`` is unknown.
+
+    Returns
+    -------
+    DataFrame, columns ``spin_rad_s`` (rad/s), ``liner_radius_m`` (m)
+        Where the spin is unknown it is ``V (1 + κ) / R_e`` with the nominal rolling
+        radius :data:`~placement.names.NOMINAL_ROLLING_RADIUS_M` (an FE or rig
+        export's wheel speed includes the slip), never a true deflection; where the
+        liner radius is unknown, :data:`~placement.names.NOMINAL_LINER_RADIUS_M`.
+        NaN spin only where speed or slip ratio is unknown too.
+    """
+    n = len(conditions)
+    if len(derived) != n:
+        raise DataError(f"measurable_geometry: derived has {len(derived)} rows for {n} conditions")
+
+    def column(frame: pd.DataFrame, name: str) -> np.ndarray:
+        if name not in frame.columns:
+            return np.full(n, np.nan)
+        return frame[name].to_numpy(dtype=np.float64, na_value=np.nan)
+
+    spin = column(derived, "spin_rad_s")
+    from_speed = column(conditions, "speed_kmh") / 3.6 * (1.0 + column(conditions, "slip_ratio")) / NOMINAL_ROLLING_RADIUS_M
+    spin = np.where(np.isfinite(spin), spin, from_speed)
+    radius = column(derived, "liner_radius_m")
+    radius = np.where(np.isfinite(radius) & (radius > 0), radius, NOMINAL_LINER_RADIUS_M)
+    return pd.DataFrame({"spin_rad_s": spin, "liner_radius_m": radius})
+
+
 def extract(
     signals: "Signals",  # noqa: F821  (placement.data.Signals; not imported to keep this module light)
     *,
     channels: list[tuple[str, str]] | None = None,
     noise_sd: Mapping[str, float] | None = None,
     options: FeatureOptions | None = None,
+    windows: str = "estimated",
 ) -> FeatureBank:
     """Characteristic values of every channel of a study, once.
 
@@ -838,6 +1084,10 @@ def extract(
         (``{"A1": 2.0}``), the channel key taking precedence; unlisted channels
         estimate their own (see the module docstring).
     options : FeatureOptions, optional
+    windows : {"estimated", "rated", "oracle"}
+        Window source (module docstring); use the inner loop's
+        (``EvaluatorSettings.windows``) so that indices and features agree.
+        Spin and liner radius come from :func:`measurable_geometry` in every mode.
 
     Returns
     -------
@@ -847,8 +1097,10 @@ def extract(
     Raises
     ------
     ConfigError
-        A channel is not in ``signals`` or a ``noise_sd`` key names nothing.
+        A channel is not in ``signals``, a ``noise_sd`` key names nothing, or an
+        unknown ``windows``.
     """
+    _check_windows(windows)
     available = set(signals.channels)
     wanted = list(signals.channels) if channels is None else [(str(p), str(r)) for p, r in channels]
     for p, r in wanted:
@@ -862,14 +1114,17 @@ def extract(
     stray = sorted(set(noise) - known_keys)
     if stray:
         raise ConfigError(f"noise_sd keys {stray} match no extracted channel; use '{{position}}.{{response}}' or a response name")
+    geometry = measurable_geometry(signals.derived, signals.conditions)
+    if windows == "oracle":
+        geometry = signals.derived.assign(**{c: geometry[c].to_numpy() for c in geometry.columns})
     names: list[str] = []
     blocks: list[np.ndarray] = []
     counts: dict[str, int] = {}
     for p, r in wanted:
         sd = noise.get(f"{p}.{r}", noise.get(r))
         nm, vals, cnt = extract_channel(
-            signals.sel(p, r), position=p, response=r, angle=signals.angle, derived=signals.derived,
-            noise_sd=sd, options=options, warn=False,
+            signals.sel(p, r), position=p, response=r, angle=signals.angle, derived=geometry,
+            noise_sd=sd, options=options, warn=False, windows=windows,
         )
         names += nm
         blocks.append(vals)

@@ -13,6 +13,10 @@ __all__ = [
     "RESPONSE_KIND",
     "CONDITION_COLUMNS",
     "RATED_CONDITIONS",
+    "RATED_CONTACT_HALF_LENGTH_M",
+    "NOMINAL_UNLOADED_RADIUS_M",
+    "NOMINAL_LINER_RADIUS_M",
+    "NOMINAL_ROLLING_RADIUS_M",
     "FORCES",
     "DERIVED_COLUMNS",
     "SIDE",
@@ -71,6 +75,18 @@ RATED_CONDITIONS: dict[str, float] = {
     "speed_kmh": 70.0,
     "friction": 0.8,
 }
+
+#: Nominal geometry of the paper's 205/55 R16 (PHYSICS.md): what a car knows of its tire
+#: without measuring it, and what the measurable feature windows are built from.
+#: Contact half-length at the rated load and pressure: 2a = 148 mm (the paper's Table 1).
+RATED_CONTACT_HALF_LENGTH_M: float = 0.074
+#: Unloaded outer radius, 406.4 mm rim + 2 × 112.75 mm section height.
+NOMINAL_UNLOADED_RADIUS_M: float = 0.3165
+#: Inner-liner radius under the crown.
+NOMINAL_LINER_RADIUS_M: float = 0.3035
+#: Effective rolling radius at the rated point, R0 − δ/3 with δ = 4821 N / 191.34 N/mm
+#: (the paper's Table 2): turns a wheel speed into spin where a dataset has none.
+NOMINAL_ROLLING_RADIUS_M: float = NOMINAL_UNLOADED_RADIUS_M - (4821.0 / 191.34e3) / 3.0
 
 #: Force columns, in N: longitudinal, lateral, vertical.
 FORCES: tuple[str, ...] = ("Fx", "Fy", "Fz")

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from placement.data import Signals, default_file_mode, load_dataset, read_long_csv
 from placement.errors import DataError
-from placement.names import CONDITION_COLUMNS, DERIVED_COLUMNS, POSITIONS, RATED_CONDITIONS, RESPONSES
+from placement.names import CONDITION_COLUMNS, DERIVED_COLUMNS, NOMINAL_ROLLING_RADIUS_M, POSITIONS, RATED_CONDITIONS, RESPONSES
 
 
 def make_signals(n: int = 3, n_samples: int = 16, *, seed: int = 0, dtype=np.float64, positions=POSITIONS, responses=RESPONSES) -> Signals:
@@ -174,8 +174,8 @@ def test_long_csv_fills_missing_condition_columns_and_derives_spin(tmp_path: Pat
     assert back.conditions["load_N"].tolist() == [4821.0, 4821.0]
     assert back.forces["Fz"].tolist() == [4821.0, 4821.0]
     v = 70 / 3.6
-    np.testing.assert_allclose(back.derived["spin_rad_s"], [v / 0.3165, v * 1.1 / 0.3165])
-    assert back.derived["contact_half_length_m"].isna().all()
+    np.testing.assert_allclose(back.derived["spin_rad_s"], [v / NOMINAL_ROLLING_RADIUS_M, v * 1.1 / NOMINAL_ROLLING_RADIUS_M])
+    assert back.derived[["contact_half_length_m", "deflection_m", "rolling_radius_m"]].isna().all().all()  # oracles: never guessed
 
 
 @pytest.mark.parametrize(

@@ -58,6 +58,8 @@ def gauss(centre: np.ndarray, width: float, tau: np.ndarray = TAU) -> np.ndarray
 
 
 def run(curves, *, response="U1", position="crown", der=None, **kw):
+    # These tests check the numerics on windows of a known contact length: oracle mode.
+    kw.setdefault("windows", "oracle")
     curves = np.asarray(curves, dtype=float)
     der = derived(len(curves)) if der is None else der
     with warnings.catch_warnings():
@@ -100,17 +102,17 @@ def three_extrema(n: int, rng: np.random.Generator, width_samples: float = 6.0):
 def test_feature_names_fixed_length_and_documented():
     u = feature_names("crown", "U2")
     acc = feature_names("sidewall_r", "A3")
-    assert len(u) == 42 and len(acc) == 61 and len(set(acc)) == 61
+    assert len(u) == 43 and len(acc) == 62 and len(set(acc)) == 62
     assert all(n.startswith("crown.U2.") for n in u)
-    assert [n.split(".", 2)[2] for n in acc[:42]] == [n.split(".", 2)[2] for n in u]
-    assert all(n.endswith("_n") for n in acc[42:])
+    assert [n.split(".", 2)[2] for n in acc[:43]] == [n.split(".", 2)[2] for n in u]
+    assert all(n.endswith("_n") for n in acc[43:])
     # every name is in the module docstring's table, ranges written "h1 … h5", "A_max … C_max"
     documented = set(re.findall(r"``([A-Za-z0-9_*]+)``", features_module.__doc__))
     for name in acc:
         short = name.split(".", 2)[2]
         family = re.sub(r"^[BC]_", "A_", re.sub(r"^d\d\d$", "d12", re.sub(r"^([ht])\d$", r"\g<1>1", short)))
         assert short in documented or family in documented or (short.endswith("_n") and "*_n" in documented), short
-    assert len(feature_names("crown", "A1", options=FeatureOptions(n_extrema=3))) == 61 - 2 * 2 - 2 - 2
+    assert len(feature_names("crown", "A1", options=FeatureOptions(n_extrema=3))) == 62 - 2 * 2 - 2 - 2
 
 
 def test_unknown_channel_and_bad_inputs_raise_named_errors():
@@ -302,7 +304,7 @@ def test_inputs_are_not_modified_and_float32_is_accepted():
 
 def test_empty_batch():
     f, counts = run(np.empty((0, N_SAMPLES)), response="A1")
-    assert f.shape == (0, 61) and not counts
+    assert f.shape == (0, 62) and not counts
 
 
 # --------------------------------------------------------------- areas and lengths
@@ -470,7 +472,7 @@ def test_extract_builds_a_bank_with_one_warning():
         bank = extract(sig)
     assert len([w for w in record if issubclass(w.category, FeatureWarning)]) == 1
     assert isinstance(bank, FeatureBank)
-    assert len(bank) == 6 and bank.values.shape == (6, 2 * 61 + 2 * 42) and bank.values.dtype == np.float64
+    assert len(bank) == 6 and bank.values.shape == (6, 2 * 62 + 2 * 43) and bank.values.dtype == np.float64
     assert bank.channels == [("crown", "A1"), ("crown", "U2"), ("sidewall_r", "A1"), ("sidewall_r", "U2")]
     cols = bank.columns_of("sidewall_r", "U2")
     assert [bank.names[i] for i in cols] == feature_names("sidewall_r", "U2")
@@ -497,7 +499,7 @@ def test_extract_channels_and_noise_mapping():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FeatureWarning)
         bank = extract(sig, channels=[("sidewall_r", "A1")], noise_sd={"A1": 1e6})
-        assert bank.channels == [("sidewall_r", "A1")] and bank.n_features == 61
+        assert bank.channels == [("sidewall_r", "A1")] and bank.n_features == 62
         assert bank.warning_counts["sidewall_r.A1:flat"] == 6  # a huge noise level hides everything
         override = extract(sig, channels=[("sidewall_r", "A1")], noise_sd={"A1": 1e6, "sidewall_r.A1": 0.0})
         assert override.nan_counts["sidewall_r.A1.t1"] == 0
@@ -508,19 +510,11 @@ def test_extract_channels_and_noise_mapping():
 
 
 # -------------------------------------------------------- the embedded tire model
-def _tire_model():
-    try:
-        from placement.tire import TireModel  # written by another engineer
-    except Exception:  # noqa: BLE001 - absent or half-written: skip, not fail
-        return None
-    return TireModel
-
-
 @pytest.fixture(scope="module")
 def tire_signals():
-    model = _tire_model()
-    if model is None:
-        pytest.skip("placement.tire.TireModel not importable yet")
+    from placement.tire import TireModel  # a missing or broken project module fails the test
+
+    model = TireModel
     rows = [dict(RATED_CONDITIONS)]
     rows += [dict(RATED_CONDITIONS, slip_ratio=s) for s in (0.025, 0.05, 0.1)]
     rows += [dict(RATED_CONDITIONS, slip_angle_deg=d) for d in (2.0, 4.0, 8.0)]
@@ -568,7 +562,7 @@ def test_tire_all_channels_finite_or_counted(tire_signals):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FeatureWarning)
         bank = extract(tire_signals)
-    assert bank.n_features == 7 * (3 * 61 + 6 * 42)
+    assert bank.n_features == 7 * (3 * 62 + 6 * 43)
     # every NaN is accounted for by a counted reason of its channel
     for (p, r) in bank.channels:
         cols = bank.columns_of(p, r)
