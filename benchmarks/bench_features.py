@@ -1,12 +1,15 @@
 """Speed and accuracy of placement.features.extract_channel.
 
-Prints two tables:
+Prints three tables:
 
 1. time per channel for 200 conditions × 512 samples (clean and noisy curves),
    against two baselines measured in the same process: the same extractor called
    one condition at a time, and scipy.signal.find_peaks + peak_prominences called
    per curve for the extremum search alone (the step the one-call layout replaces);
-2. accuracy on Gaussian bumps at known sub-sample positions: location error in
+   windows of the true contact length (``windows="oracle"``, the historical timing);
+2. the cost of each ``windows`` mode against ``"oracle"`` on the same curves
+   (``"estimated"`` reads every curve twice: rated windows, then its own);
+3. accuracy on Gaussian bumps at known sub-sample positions: location error in
    sample spacings and the rate of spurious extrema, against the noise level.
 
 Run:  python benchmarks/bench_features.py [--conditions 200] [--repeat 5]
@@ -23,7 +26,7 @@ import pandas as pd
 from scipy.signal import find_peaks
 
 from placement.errors import FeatureWarning
-from placement.features import WINDOW_FACTOR, extract_channel
+from placement.features import WINDOW_FACTOR, WINDOW_MODES, extract_channel
 
 N_SAMPLES = 512
 TAU = np.linspace(-np.pi, np.pi, N_SAMPLES, endpoint=False)
@@ -73,12 +76,26 @@ def speed_table(n: int, repeat: int) -> None:
     for label, noise in (("clean", 0.0), ("noisy", 2.0 / (SPIN**2 * R))):
         y, a = a1_like(n, rng, noise)
         der = derived(n, a)
-        kw = dict(position="crown", response="A1", angle=TAU, warn=False)
+        kw = dict(position="crown", response="A1", angle=TAU, warn=False, windows="oracle")
         t_vec = best_time(lambda: extract_channel(y, derived=der, **kw), repeat, 10)
         rows = [der.iloc[i : i + 1].reset_index(drop=True) for i in range(n)]
         t_row = best_time(lambda: [extract_channel(y[i : i + 1], derived=rows[i], **kw) for i in range(n)], max(1, repeat // 2), 1)
         t_sp = best_time(lambda: scipy_per_curve(y, a, noise * SPIN**2 * R), repeat, 2)
         print(f"{label:8s} {1e3 * t_vec:14.2f} {1e3 * t_row:17.1f} {t_row / t_vec:7.1f} {1e3 * t_sp:20.2f} {t_sp / t_vec:7.2f}")
+
+
+def windows_table(n: int, repeat: int) -> None:
+    rng = np.random.default_rng(2)
+    print(f"\nwindows modes, {n} conditions, crown A1 (best of {repeat}); ratio against 'oracle' in this process")
+    print(f"{'curves':8s} " + " ".join(f"{m + ' ms':>13s} {'ratio':>6s}" for m in WINDOW_MODES))
+    for label, noise in (("clean", 0.0), ("noisy", 2.0 / (SPIN**2 * R))):
+        y, a = a1_like(n, rng, noise)
+        der = derived(n, a)
+        times = {
+            m: best_time(lambda m=m: extract_channel(y, position="crown", response="A1", angle=TAU, derived=der, warn=False, windows=m), repeat, 10)
+            for m in WINDOW_MODES
+        }
+        print(f"{label:8s} " + " ".join(f"{1e3 * times[m]:13.2f} {times[m] / times['oracle']:6.2f}" for m in WINDOW_MODES))
 
 
 def accuracy_table() -> None:
@@ -89,7 +106,9 @@ def accuracy_table() -> None:
     for sd in (0.0, 0.01, 0.05, 0.1):
         c = rng.uniform(-0.1, 0.1, n)
         y = np.exp(-0.5 * ((TAU[None, :] - c[:, None]) / (8 * DTAU)) ** 2) + sd * rng.standard_normal((n, N_SAMPLES))
-        names, v, _ = extract_channel(y, position="crown", response="A1", angle=TAU, derived=derived(n, np.full(n, A)), warn=False)
+        names, v, _ = extract_channel(
+            y, position="crown", response="A1", angle=TAU, derived=derived(n, np.full(n, A)), warn=False, windows="oracle"
+        )
         col = {nm.split(".", 2)[2]: i for i, nm in enumerate(names)}
         err = np.abs(v[:, col["t1"]] / (1e3 * R) - c) / DTAU
         nearest = np.abs(TAU[np.argmax(y, axis=1)] - c) / DTAU
@@ -104,6 +123,7 @@ def main() -> None:
     args = parser.parse_args()
     warnings.simplefilter("ignore", FeatureWarning)
     speed_table(args.conditions, args.repeat)
+    windows_table(args.conditions, args.repeat)
     accuracy_table()
 
 

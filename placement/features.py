@@ -33,8 +33,9 @@ sub-area edges sit is set by a contact half-length ``a`` whose source is the
     rigid shift spreads over the revolution) and keep the rated windows.  Cues:
     ``peaks``, the outermost strong extrema before and after the centre (the
     ``contact_len`` rule), and ``slope``, the steepest points on either side (the
-    ``contact_len_slope`` rule; a step between neighbouring samples must exceed
-    :data:`SLOPE_NOISE_FACTOR` · √2 σ).  The first cue that is found and plausible
+    ``contact_len_slope`` rule, outside the patch's middle half; the step between
+    neighbouring samples there must exceed :data:`SLOPE_NOISE_FACTOR` · √2 σ, and
+    a steepest point on its search interval's boundary is no edge).  The first cue that is found and plausible
     wins; plausible is a half-length within :data:`PLAUSIBLE_HALF_LENGTH` (0.5–1.5)
     rated half-lengths and a patch centre within :data:`MAX_CENTRE_OFFSET` (¼) of
     the half-length from ``τ = 0``.  A condition whose curve gives none (flat,
@@ -602,8 +603,9 @@ def _extract(
     Returns the values, the NaN counts and the contact-edge cues of each curve
     (:func:`_half_length_estimate` reads them): ``peaks_entry, peaks_exit,
     slope_entry, slope_exit`` in rad (NaN where not found), ``slope_step`` the
-    smaller of the two steepest steps between neighbouring samples and
-    ``edge_thr`` the step a real edge must exceed, in the curve's unit.
+    smaller of the two steepest steps between neighbouring samples,
+    ``edge_thr`` the step a real edge must exceed, in the curve's unit, and
+    ``slope_interior`` whether both steepest points lie inside their intervals.
     """
     n, m = y_all.shape
     k = opts.n_extrema
@@ -810,6 +812,10 @@ def _extract(
         "slope_entry": np.where(usable, steep[:, 0], np.nan),
         "slope_exit": np.where(usable, steep[:, 1], np.nan),
         "slope_step": np.where(usable, np.minimum(steep_val[:, 0], steep_val[:, 1]) * step, np.nan),
+        # a steepest point on its search interval's boundary is the interval's, not an edge
+        "slope_interior": usable
+        & (np.minimum(-steep[:, 0], steep[:, 1]) > inner + step)
+        & (np.maximum(-steep[:, 0], steep[:, 1]) < tau_w - step),
         "edge_thr": np.maximum(SLOPE_NOISE_FACTOR * np.sqrt(2.0) * sigma, floor),
     }
 
@@ -847,7 +853,8 @@ def _half_length_estimate(edges: Mapping[str, np.ndarray], cues: Sequence[str], 
     """Contact half-length (m) from a curve's own edges, NaN where no cue is plausible.
 
     The first cue of ``cues`` that is found and plausible wins: both edges found
-    (a slope edge must also step by more than ``edge_thr``), the half-length
+    (a slope edge must also step by more than ``edge_thr`` and lie inside its
+    search interval, which skips the patch's middle half), the half-length
     within :data:`PLAUSIBLE_HALF_LENGTH` rated half-lengths and the patch centre
     within :data:`MAX_CENTRE_OFFSET` half-lengths of the contact centre.
     """
@@ -859,7 +866,7 @@ def _half_length_estimate(edges: Mapping[str, np.ndarray], cues: Sequence[str], 
         centre = 0.5 * (exit_ + entry) * radius
         ok = np.isfinite(half) & (half >= lo) & (half <= hi) & (np.abs(centre) <= MAX_CENTRE_OFFSET * half)
         if cue == "slope":
-            ok &= edges["slope_step"] > edges["edge_thr"]
+            ok &= (edges["slope_step"] > edges["edge_thr"]) & edges["slope_interior"]
         take = ok & np.isnan(result)
         result[take] = half[take]
     return result
