@@ -6,7 +6,12 @@ sensor catalog and :class:`EvaluatorSettings`.  :meth:`Evaluator.evaluate` then
 1. **gathers** the features of the set's channels: each sensor's measurement
    (range and clipping, noise, sampling rate; :func:`placement.sensors.measure`)
    is applied to the clean channel, and the characteristic values of the
-   measured curve are extracted (:func:`placement.features.extract_channel`);
+   measured curve are extracted (:func:`placement.features.extract_channel`) on
+   windows of ``settings.windows``: by default each curve's own contact-length
+   estimate, from what a car measures only (the measured spin Ω, or Ω from wheel
+   speed with the nominal rolling radius, and the nominal liner radius;
+   :func:`placement.features.measurable_geometry`); ``"oracle"`` reads the
+   simulator's true contact length instead;
 2. **selects**, per target force, the features whose first-order MDRM index for
    the force's driving inputs reaches ``threshold`` (``selection="mdrm"``), or
    keeps them all (``selection="none"``);

@@ -33,10 +33,10 @@ sub-area edges sit is set by a contact half-length ``a`` whose source is the
     rigid shift spreads over the revolution) and keep the rated windows.  Cues:
     ``peaks``, the outermost strong extrema before and after the centre (the
     ``contact_len`` rule), and ``slope``, the steepest points on either side (the
-    ``contact_len_slope`` rule, outside the patch's middle half; the step between
+    ``contact_len_slope`` rule, outside the rated patch's middle quarter; the step between
     neighbouring samples there must exceed :data:`SLOPE_NOISE_FACTOR` · √2 σ, and
     a steepest point on its search interval's boundary is no edge).  The first cue that is found and plausible
-    wins; plausible is a half-length within :data:`PLAUSIBLE_HALF_LENGTH` (0.5–1.5)
+    wins; plausible is a half-length within :data:`PLAUSIBLE_HALF_LENGTH` (0.4–1.6)
     rated half-lengths and a patch centre within :data:`MAX_CENTRE_OFFSET` (¼) of
     the half-length from ``τ = 0``.  A condition whose curve gives none (flat,
     noisy, implausible) keeps the rated windows and is counted ``rated_window``.
@@ -250,8 +250,9 @@ LENGTH_CUES: dict[str, tuple[str, ...]] = {
     "U1": ("slope",),
 }
 #: An estimated half-length is plausible inside this range, in rated half-lengths
-#: (37–111 mm for the 205/55 R16; the extended design's true 47–100 mm lie inside).
-PLAUSIBLE_HALF_LENGTH: tuple[float, float] = (0.5, 1.5)
+#: (30–118 mm for the 205/55 R16; the extended design's 47–100 mm at the crown, about
+#: 40–86 mm as the sidewalls see it, lie inside).
+PLAUSIBLE_HALF_LENGTH: tuple[float, float] = (0.4, 1.6)
 #: ... and when the estimated patch centre is within this fraction of its
 #: half-length of the contact centre (a slip angle shifts the patch a little, not more).
 MAX_CENTRE_OFFSET = 0.25
@@ -597,11 +598,12 @@ def _extract(
     opts: FeatureOptions,
     *,
     oracle: bool,
+    want_edges: bool = False,
 ) -> tuple[np.ndarray, Counter, dict[str, np.ndarray]]:
     """Features of curves ``y_all`` (n, m) read on the windows of half-lengths ``a`` (m).
 
-    Returns the values, the NaN counts and the contact-edge cues of each curve
-    (:func:`_half_length_estimate` reads them): ``peaks_entry, peaks_exit,
+    Returns the values, the NaN counts and, with ``want_edges``, the contact-edge
+    cues of each curve (:func:`_half_length_estimate` reads them): ``peaks_entry, peaks_exit,
     slope_entry, slope_exit`` in rad (NaN where not found), ``slope_step`` the
     smaller of the two steepest steps between neighbouring samples,
     ``edge_thr`` the step a real edge must exceed, in the curve's unit, and
@@ -800,24 +802,30 @@ def _extract(
     slope = np.abs(np.diff(y, axis=1)) / np.diff(x)
     mid = 0.5 * (x[1:] + x[:-1])
     inner = np.where(known_a, 0.5 * np.nan_to_num(half), 0.0)  # skip the patch's middle half
-    steep_val, steep = _area_extreme(mid, (slope,), np.column_stack([-tau_w, inner]), np.column_stack([-inner, tau_w]))[0]
+    steep = _area_extreme(mid, (slope,), np.column_stack([-tau_w, inner]), np.column_stack([-inner, tau_w]))[0][1]
     out[:, col["contact_len_slope"]] = (steep[:, 1] - steep[:, 0]) * mm
     # The oracle length is never itself a feature: only its windows are oracle.
     out[:, col["window_half_len"]] = np.nan if oracle else 1e3 * a
-    usable = ~bad & ~flat
-    step = float(np.median(np.diff(x_all)))
-    edges = {
-        "peaks_entry": np.where(usable, t_entry, np.nan),
-        "peaks_exit": np.where(usable, t_exit, np.nan),
-        "slope_entry": np.where(usable, steep[:, 0], np.nan),
-        "slope_exit": np.where(usable, steep[:, 1], np.nan),
-        "slope_step": np.where(usable, np.minimum(steep_val[:, 0], steep_val[:, 1]) * step, np.nan),
-        # a steepest point on its search interval's boundary is the interval's, not an edge
-        "slope_interior": usable
-        & (np.minimum(-steep[:, 0], steep[:, 1]) > inner + step)
-        & (np.maximum(-steep[:, 0], steep[:, 1]) < tau_w - step),
-        "edge_thr": np.maximum(SLOPE_NOISE_FACTOR * np.sqrt(2.0) * sigma, floor),
-    }
+    edges: dict[str, np.ndarray] = {}
+    if want_edges:
+        # The edge search skips only the patch's middle quarter: read on rated
+        # windows, a short patch's edges lie inside the feature's middle half.
+        usable = ~bad & ~flat
+        step = float(np.median(np.diff(x_all)))
+        inner = 0.5 * inner
+        steep_val, steep = _area_extreme(mid, (slope,), np.column_stack([-tau_w, inner]), np.column_stack([-inner, tau_w]))[0]
+        edges = {
+            "peaks_entry": np.where(usable, t_entry, np.nan),
+            "peaks_exit": np.where(usable, t_exit, np.nan),
+            "slope_entry": np.where(usable, steep[:, 0], np.nan),
+            "slope_exit": np.where(usable, steep[:, 1], np.nan),
+            "slope_step": np.where(usable, np.minimum(steep_val[:, 0], steep_val[:, 1]) * step, np.nan),
+            # a steepest point on its search interval's boundary is the interval's, not an edge
+            "slope_interior": usable
+            & (np.minimum(-steep[:, 0], steep[:, 1]) > inner + step)
+            & (np.maximum(-steep[:, 0], steep[:, 1]) < tau_w - step),
+            "edge_thr": np.maximum(SLOPE_NOISE_FACTOR * np.sqrt(2.0) * sigma, floor),
+        }
 
     # ---- blank what the curve's defects make unknowable, and count.
     window_cols = [i for name, i in col.items() if name != "h0"]
@@ -854,7 +862,7 @@ def _half_length_estimate(edges: Mapping[str, np.ndarray], cues: Sequence[str], 
 
     The first cue of ``cues`` that is found and plausible wins: both edges found
     (a slope edge must also step by more than ``edge_thr`` and lie inside its
-    search interval, which skips the patch's middle half), the half-length
+    search interval, which skips the patch's middle quarter), the half-length
     within :data:`PLAUSIBLE_HALF_LENGTH` rated half-lengths and the patch centre
     within :data:`MAX_CENTRE_OFFSET` half-lengths of the contact centre.
     """
@@ -889,7 +897,7 @@ def _extract_estimated(
     """
     kind = RESPONSE_KIND[response]
     rated = np.full(y.shape[0], RATED_CONTACT_HALF_LENGTH_M)
-    values, counts, edges = _extract(y, x, rated, radius, spin, kind, noise_sd, opts, oracle=False)
+    values, counts, edges = _extract(y, x, rated, radius, spin, kind, noise_sd, opts, oracle=False, want_edges=True)
     if y.shape[0] == 0:
         return values, counts
     a = _half_length_estimate(edges, LENGTH_CUES[response], radius)

@@ -31,6 +31,13 @@ each run's own contact and deformation angles instead.
 
 Scalar per sub-area: ``"mean"`` (default) over the window, ``"rms"``, or ``"peak"``,
 the signed value of largest magnitude.
+
+True geometry, on purpose: this map is a report of the model's (or the FE solver's)
+own design runs, reproducing the paper's Figures 7–8 on the FE geometry, so its
+sub-areas are cut at the true contact length (``contact_half_length_m``, an oracle a
+car does not have).  It never feeds the estimator: the per-feature indices the inner
+loop selects by (``evaluate.feature_indices``) use the measurable feature windows of
+:mod:`placement.features` instead.
 """
 
 from __future__ import annotations
