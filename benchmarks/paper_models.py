@@ -101,8 +101,8 @@ def run(*, repeats: int = 1, n_samples: int = 512, extended_n: int = 200, oracle
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PlacementWarning)  # counted by the evaluator; undefined indices are NaN
         indices = {
-            w: feature_indices(model, PAPER_GSA_INPUTS, n_nodes=5, n_samples=n_samples, **({"windows": w} if w != "default" else {}))
-            for w in (("default", "oracle") if oracle else ("default",))
+            w: feature_indices(model, PAPER_GSA_INPUTS, n_nodes=5, n_samples=n_samples, windows=w)
+            for w in (("estimated", "oracle") if oracle else ("estimated",))
         }
     data = {
         "paper": model.simulate(paper_design(100), n_samples=n_samples),
@@ -110,7 +110,7 @@ def run(*, repeats: int = 1, n_samples: int = 512, extended_n: int = 200, oracle
     }
     rows = []
     for label, design, settings in variants(repeats, oracle=oracle):
-        w = "oracle" if getattr(settings, "windows", None) == "oracle" else "default"
+        w = settings.windows
         ev = Evaluator(data[design], catalog, settings, indices=indices[w])
         for name, sensor_set in PAPER_MODELS.items():
             t0 = time.perf_counter()

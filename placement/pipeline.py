@@ -137,6 +137,7 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
         validation_seed=seeds["validation"],
         n_bootstrap=e.n_bootstrap,
         confidence=e.confidence,
+        windows=config.features.windows,
     )
     return Evaluator(signals, config.catalog(), settings, indices=indices)
 
@@ -258,7 +259,7 @@ def run_study(
         # The design runs feed both the feature indices and the 21-area map: simulate once.
         runs = simulate_design(design(distributions, n_nodes=n_nodes), model, n_samples=config.data.n_samples)
         indices = (
-            feature_indices(None, distributions, n_nodes=n_nodes, signals=runs) if config.sensitivity.selection == "mdrm" else None
+            feature_indices(None, distributions, n_nodes=n_nodes, signals=runs, windows=config.features.windows) if config.sensitivity.selection == "mdrm" else None
         )
         smap = sensitivity_map(None, distributions, statistic=config.sensitivity.statistic, n_nodes=n_nodes, signals=runs)
     n_sens_warnings = sum(1 for w in caught if issubclass(w.category, PlacementWarning))
