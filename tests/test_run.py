@@ -101,7 +101,9 @@ def test_baselines_csv_has_the_papers_three_models(tiny_run) -> None:
     for name, b in base.iterrows():
         if b["dominated_by_front"]:
             hit = pareto[pareto.config_key == b["dominated_by_key"]].iloc[0]
-            assert hit["cost"] <= b["cost"] and hit["mre"] <= b["mre"]
+            # the verdict is on validated errors (the study holds a validation block)
+            assert b["dominance_basis"] == "validated"
+            assert hit["cost"] <= b["cost"] and hit["mre_validation"] <= b["mre_validation"]
 
 
 def test_summary_and_sensitivity(tiny_run) -> None:
