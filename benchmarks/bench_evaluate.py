@@ -67,7 +67,8 @@ from threadpoolctl import threadpool_limits
 from placement.designs import extended_design
 from placement.errors import PlacementWarning
 from placement.estimator import STUDY_DEFAULT, RBFNetworkRegressor
-from placement.evaluate import PAPER_MODELS, Evaluator, EvaluatorSettings, feature_indices
+from placement.paper import PAPER_MODELS
+from placement.evaluate import Evaluator, EvaluatorSettings, feature_indices
 from placement.names import POSITIONS
 from placement.sensitivity import Uniform
 from placement.sensors import Placement, SensorSet, default_catalog

@@ -78,6 +78,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from placement import search  # noqa: E402
+from placement.storage import resolve  # noqa: E402
 from placement.config import StudyConfig, parse_config  # noqa: E402
 from placement.errors import ConfigError, PlacementWarning  # noqa: E402
 from placement.evaluate import EvaluationResult  # noqa: E402
@@ -378,9 +379,7 @@ def _sampler_override(name: str, options: Mapping[str, float]) -> Iterator[None]
     assert search.make_sampler is real
 
 
-def run_sampler(
-    land: Landscape, spec: str, seed: int, n_trials: int, storage: optuna.storages.BaseStorage | None = None
-) -> tuple[np.ndarray, list[str], float]:
+def run_sampler(land: Landscape, spec: str, seed: int, n_trials: int, storage: str = "memory") -> tuple[np.ndarray, list[str], float]:
     """One search of ``n_trials`` trials against the table.
 
     Returns
@@ -401,8 +400,7 @@ def run_sampler(
         out = search.run_search(
             cfg,
             objective,
-            storage if storage is not None else optuna.storages.InMemoryStorage(),
-            storage_url="bench",
+            spec=resolve(storage, results_dir="."),
             baselines=land.baselines,
             sparse=land.sparse,
             progress=False,
@@ -532,8 +530,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = [(f"sampler {spec} (in memory, {n_max} trials)", v) for spec, v in per_trial.items()]
     if not args.no_storage:
         with tempfile.TemporaryDirectory() as tmp:
-            storage, _ = search.make_storage(None, default_path=Path(tmp) / "study.db")
-            sqlite_s = run_sampler(land, "nsga2", 0, 100, storage=storage)[2]
+            sqlite_s = run_sampler(land, "nsga2", 0, 100, storage=f"sqlite:///{Path(tmp) / 'study.db'}")[2]
             memory_s = run_sampler(land, "nsga2", 0, 100)[2]
         rows.append(("SQLite storage (WAL), NSGA-II 100 trials", sqlite_s - memory_s))
     rows.append(("one evaluation (real inner loop)", eval_s))

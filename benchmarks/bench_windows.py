@@ -34,7 +34,8 @@ import numpy as np
 from placement.config import load_config
 from placement.designs import make_design
 from placement.errors import PlacementWarning
-from placement.evaluate import PAPER_MODELS, Evaluator, feature_indices
+from placement.paper import PAPER_MODELS
+from placement.evaluate import Evaluator, feature_indices
 from placement.features import LENGTH_CUES, WINDOW_MODES
 from placement.names import POSITIONS, RATED_CONTACT_HALF_LENGTH_M
 from placement.pipeline import build_evaluator

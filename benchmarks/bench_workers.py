@@ -67,12 +67,11 @@ def measure(path: Path, out: Path, workers: int, storage: str | None) -> tuple[f
     """(seconds of the search stage, trials run)."""
     from placement.config import load_config
     from placement.pipeline import run_study
-    from placement.workers import cli_hooks
+    from placement.search import WorkerOptions
 
     config = load_config(path).with_overrides(out=str(out), storage=storage)
-    hooks = cli_hooks(config, workers=workers)
     with contextlib.redirect_stderr(io.StringIO()):
-        result = run_study(config, progress=False, **hooks)
+        result = run_study(config, workers=WorkerOptions(workers=workers), progress=False)
     return result.timings["search"], result.n_new
 
 

@@ -40,10 +40,8 @@ import pandas as pd
 
 from placement.designs import extended_design, paper_design
 from placement.errors import PlacementWarning
+from placement.paper import PAPER_FEATURE_KINDS, PAPER_MODELS, PAPER_TABLE5_MRE_PCT
 from placement.evaluate import (
-    PAPER_FEATURE_KINDS,
-    PAPER_MODELS,
-    PAPER_TABLE5_MRE_PCT,
     Evaluator,
     EvaluatorSettings,
     feature_indices,

@@ -31,6 +31,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from .errors import ConfigError, DataError
 from .outputs import check_out_path
+from .paper import PAPER_BASELINES
 from .names import CONDITION_COLUMNS, FORCES, POSITIONS, RESPONSES
 from .sensors import Placement, SensorCatalog, SensorSet, SensorType, default_catalog
 
@@ -47,7 +48,6 @@ __all__ = [
     "UniformInput",
     "NormalInput",
     "LogNormalInput",
-    "PAPER_BASELINES",
     "AXIS_SUBSETS",
     "load_config",
     "parse_config",
@@ -59,16 +59,6 @@ __all__ = [
 #: The non-empty axis subsets a sensor may read, as the strings the study file and the
 #: search space use ("13" = radial and lateral).
 AXIS_SUBSETS: tuple[str, ...] = ("1", "2", "3", "12", "13", "23", "123")
-
-#: The paper's three sensor-targeting models (Table 4), one sensor per position.
-#: Model 2 puts the displacement sensor in the left sidewall and the accelerometer in
-#: the right one (§6: "displacement and acceleration sensors in the left and right
-#: sidewall areas, respectively"); Model 3 adds a crown displacement sensor (U2).
-PAPER_BASELINES: dict[str, dict[str, list[str]]] = {
-    "paper_model_1": {"sidewall_r": ["A1", "A3"]},
-    "paper_model_2": {"sidewall_l": ["U3"], "sidewall_r": ["A1", "A3"]},
-    "paper_model_3": {"sidewall_l": ["U3"], "crown": ["U2"], "sidewall_r": ["A1", "A3"]},
-}
 
 _SENSOR_TYPES: tuple[str, ...] = tuple(default_catalog().names())
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")

@@ -13,6 +13,7 @@ __all__ = [
     "PlacementError",
     "ConfigError",
     "DataError",
+    "StorageFault",
     "PlacementWarning",
     "SensitivityWarning",
     "FeatureWarning",
@@ -30,6 +31,19 @@ class ConfigError(PlacementError, ValueError):
 
 class DataError(PlacementError, ValueError):
     """Input data (conditions, a dataset file, an import) is invalid; the message names where."""
+
+
+class StorageFault(OSError):
+    """The study storage failed under a running study (disk full, permission, database gone).
+
+    A fault of the machine, not of the user's input: the CLI prints its one-line
+    message and exits with status 1.  The trial being written is not finished
+    and a rerun of the same command runs it again.
+    """
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.strerror = message
 
 
 class PlacementWarning(UserWarning):

@@ -89,6 +89,8 @@ from .designs import splits as make_splits
 from .designs import validation_block
 from .errors import ConfigError, DataError, PlacementWarning
 from .names import CONDITION_COLUMNS, FORCES, POSITIONS, RESPONSES
+from .metrics import METRIC_NAMES
+from .paper import PAPER_FEATURE_KINDS, PAPER_MODELS, PAPER_TABLE5_MRE_PCT  # noqa: F401 - re-exported for callers of the inner loop
 from .sensors import SensorCatalog, SensorSet, default_catalog, measure
 
 __all__ = [
@@ -96,32 +98,7 @@ __all__ = [
     "EvaluationResult",
     "Evaluator",
     "feature_indices",
-    "PAPER_MODELS",
-    "PAPER_TABLE5_MRE_PCT",
-    "PAPER_FEATURE_KINDS",
-    "METRIC_NAMES",
 ]
-
-#: The paper's three sensor configurations (Table 4), the study runner's baselines.
-PAPER_MODELS: dict[str, SensorSet] = {
-    "Model 1": SensorSet.from_responses({"sidewall_r": ["A1", "A3"]}),
-    "Model 2": SensorSet.from_responses({"sidewall_r": ["A1", "A3"], "sidewall_l": ["U3"]}),
-    "Model 3": SensorSet.from_responses({"sidewall_r": ["A1", "A3"], "sidewall_l": ["U3"], "crown": ["U2"]}),
-}
-
-#: The paper's Table 5: test MRE in per cent, per model and force.
-PAPER_TABLE5_MRE_PCT: dict[str, dict[str, float]] = {
-    "Model 1": {"Fx": 9.59, "Fy": 8.73},
-    "Model 2": {"Fx": 5.83, "Fy": 3.69},
-    "Model 3": {"Fx": 1.42, "Fy": 1.10},
-}
-
-#: The paper's characteristic values of a curve (§5.1–5.2): baseline, extremum
-#: amplitudes and the distances between extrema (Table 4 counts 7 for A1, 9 for A3).
-PAPER_FEATURE_KINDS: tuple[str, ...] = ("h0", "h1", "h2", "h3", "h4", "h5", "S", "S1", "S2")
-
-#: Per-target metrics reported as ``{name}_{force}``.
-METRIC_NAMES: tuple[str, ...] = ("mre", "nrmse", "max_abs_error", "r2", "mae", "rmse", "n_excluded")
 
 _DRIVING_DEFAULT: dict[str, tuple[str, ...]] = {"Fx": ("slip_ratio",), "Fy": ("slip_angle_deg",), "Fz": ("load_N",)}
 _WARNING_CLASSES = ("FeatureWarning", "SensitivityWarning", "MeasurementWarning")

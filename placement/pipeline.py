@@ -11,24 +11,19 @@ trial by trial, is the exception by design: it is what a resumed run continues).
 from __future__ import annotations
 
 import inspect
-import os
-import shutil
-import tempfile
 import time
-import traceback
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable
 
-import numpy as np
 import pandas as pd
-import yaml
 
 from .config import StudyConfig
-from .errors import PlacementError, PlacementWarning
+from .errors import ConfigError, PlacementError, PlacementWarning
 from .outputs import check_results_dir, discard_results_dir, prepare_results_dir
-from .sensors import SensorSet
+from .search import WorkerOptions
+from .storage import StorageSpec
 
 __all__ = ["StudyResult", "load_data", "build_evaluator", "run_study", "REPORT_FILES"]
 
@@ -142,21 +137,6 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
     return Evaluator(signals, config.catalog(), settings, indices=indices)
 
 
-def _paper_reference(baselines: Mapping[str, SensorSet]) -> dict[str, dict[str, float]]:
-    """Table 5 of the paper beside each baseline that is one of its models."""
-    try:
-        from .evaluate import PAPER_MODELS, PAPER_TABLE5_MRE_PCT
-    except ImportError:
-        return {}
-    by_key = {s.key: name for name, s in PAPER_MODELS.items()}
-    out = {}
-    for name, s in baselines.items():
-        model = by_key.get(s.key)
-        if model is not None:
-            out[name] = {"paper_model": model, **{f"paper_mre_{f}_pct": v for f, v in PAPER_TABLE5_MRE_PCT[model].items()}}
-    return out
-
-
 def _pool_scheme(config: StudyConfig) -> str:
     """How the search scores a set inside the pool, in words."""
     e = config.evaluation
@@ -167,38 +147,16 @@ def _pool_scheme(config: StudyConfig) -> str:
     return text + (f", {e.n_repeats} repeats" if e.n_repeats > 1 else "")
 
 
-def _masked_dump(config: StudyConfig) -> dict[str, Any]:
-    """The config as written to the report, with a storage password masked."""
-    dump = config.model_dump(mode="json")
-    if dump.get("search", {}).get("storage"):
-        from .storage import mask_url
-
-        dump["search"]["storage"] = mask_url(str(dump["search"]["storage"]))
-    return dump
-
-
-def _move_into(tmp: Path, out: Path) -> list[Path]:
-    """Move every file of ``tmp`` into ``out`` (replacing), folders merged; returns the paths."""
-    moved = []
-    for src in sorted(tmp.rglob("*")):
-        if src.is_dir():
-            continue
-        dst = out / src.relative_to(tmp)
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(src, dst)
-        moved.append(dst)
-    return moved
-
-
 def run_study(
     config: StudyConfig,
     *,
+    storage: StorageSpec | None = None,
+    workers: WorkerOptions | None = None,
+    report_only: bool = False,
     fresh: bool = False,
     progress: bool = True,
     debug: bool = False,
     log: Callable[[str], None] | None = None,
-    make_storage: Callable[..., tuple[Any, str]] | None = None,
-    search_fn: Callable[..., Any] | None = None,
 ) -> StudyResult:
     """Run (or resume) a study and write its reports.
 
@@ -206,6 +164,16 @@ def run_study(
     ----------
     config : StudyConfig
         Validated (``placement.config.load_config``), overrides applied.
+    storage : StorageSpec, optional
+        Where the study lives; default ``placement.storage.resolve`` of
+        ``search.storage`` (a journal file in the results folder).
+    workers : WorkerOptions, optional
+        Worker processes and their heartbeats; default one worker, in this process.
+    report_only : bool
+        Run no trial: the reports of the stored study.  The training data is
+        neither simulated nor loaded (a dataset is read only for its signal
+        figures) and no feature index is computed; baselines the search never
+        reached are reported without numbers.
     fresh : bool
         Delete a stored study of the same name first instead of resuming it.
     progress : bool
@@ -214,12 +182,6 @@ def run_study(
         Let figure errors propagate instead of noting them.
     log : callable, optional
         Receives one-line progress messages (stage names and times).
-    make_storage : callable, optional
-        Replaces ``search.make_storage`` (same signature); ``placement.workers``
-        gives journal/RDB storages with study locks.
-    search_fn : callable, optional
-        Replaces ``search.run_search`` (same signature): several workers
-        (``placement.workers.make_search``) or none (``report_only_search``).
 
     Returns
     -------
@@ -229,20 +191,36 @@ def run_study(
     ------
     PlacementError
         Bad data, a stored study that does not match the study file, a bad storage URL.
+    StorageFault
+        The storage failed during the search (exit status 1 on the command line).
     """
     import optuna
 
     from . import search
-    from .report.tables import baselines_frame, features_frame, pareto_frame, trial_row, trials_frame
+    from .report.writer import ReportInput, write_reports
+    from .storage import resolve
 
     say = log or (lambda _msg: None)
     timings: dict[str, float] = {}
     t_start = time.perf_counter()
+    options = workers or WorkerOptions()
+    if report_only and fresh:
+        raise ConfigError("--report-only: cannot be combined with --fresh (it would delete the study it reports)")
+    spec = storage or resolve(config.search.storage, results_dir=config.results_dir(), workers=1 if report_only else options.workers)
+    space = search.SearchSpace.from_config(config.space)
+    stored = None
+    if report_only:
+        # Before any work: a missing study is a one-line error that costs nothing.
+        stored = search.open_stored_study(config, space, spec)
 
     # 1. data ------------------------------------------------------------------
     check_results_dir(config.results_dir())  # a folder we may not write: refused before any work
     t = time.perf_counter()
-    signals, data_text = load_data(config)
+    signals = None
+    if stored is None or (config.data.source == "dataset" and config.report.figures and config.report.signals):
+        signals, data_text = load_data(config)
+    else:
+        data_text = str(stored.study.user_attrs.get("data", f"{config.data.source} (not reloaded for --report-only)"))
     timings["data"] = time.perf_counter() - t
     say(f"data: {data_text} ({timings['data']:.1f} s)")
 
@@ -259,224 +237,122 @@ def run_study(
         # The design runs feed both the feature indices and the 21-area map: simulate once.
         runs = simulate_design(design(distributions, n_nodes=n_nodes), model, n_samples=config.data.n_samples)
         indices = (
-            feature_indices(None, distributions, n_nodes=n_nodes, signals=runs, windows=config.features.windows) if config.sensitivity.selection == "mdrm" else None
+            feature_indices(None, distributions, n_nodes=n_nodes, signals=runs, windows=config.features.windows) if config.sensitivity.selection == "mdrm" and stored is None else None
         )
         smap = sensitivity_map(None, distributions, statistic=config.sensitivity.statistic, n_nodes=n_nodes, signals=runs)
     n_sens_warnings = sum(1 for w in caught if issubclass(w.category, PlacementWarning))
     timings["sensitivity"] = time.perf_counter() - t
     say(f"sensitivity: {len(indices) if indices is not None else 0} feature indices, map of {len(smap.columns)} areas ({timings['sensitivity']:.1f} s)")
 
-    # 3. evaluator and search space ---------------------------------------------
-    evaluator = build_evaluator(config, signals, indices)
+    # 3. evaluator and objective (not for --report-only) --------------------------
     catalog = config.catalog()
-    space = search.SearchSpace.from_config(config.space)
     baselines = config.baseline_sets()
-    sparse = search.sparse_layouts(
-        indices,
-        space,
-        catalog,
-        driving_inputs=config.sensitivity.driving_inputs,
-        targets=config.targets,
-        n=config.search.n_sparse,
-    )
-    objective = search.Objective(
-        evaluator,
-        space,
-        catalog,
-        metric_names=config.metric_names(),
-        budget=config.search.budget,
-        max_mre=config.search.max_mre,
-    )
+    evaluator = objective = None
+    validation: dict[str, Any] | None = None
+    if stored is None:
+        evaluator = build_evaluator(config, signals, indices)
+        objective = search.Objective(evaluator, space, catalog, metric_names=config.metric_names(), budget=config.search.budget, max_mre=config.search.max_mre)
+        if evaluator.validation.size:
+            validation = {
+                "n_pool": int(evaluator.pool.size),
+                "n_validation": int(evaluator.validation.size),
+                "scheme": _pool_scheme(config),
+                "n_bootstrap": int(config.evaluation.n_bootstrap),
+                "confidence": float(config.evaluation.confidence),
+            }
+    else:
+        validation = stored.study.user_attrs.get("validation")
 
     # 4. storage and search (the first writes) -----------------------------------
     out = config.results_dir()
     made_out = prepare_results_dir(out)
-    try:
-        storage, storage_url = (make_storage or search.make_storage)(config.search.storage, default_path=out / "study.db")
-    except PlacementError:
-        # A bad storage URL: leave no empty results folder behind.
-        if made_out:
-            discard_results_dir(out)
-        raise
     t = time.perf_counter()
-    with warnings.catch_warnings():
-        # Placement warnings are counted per evaluation by the evaluator; optuna's
-        # experimental-feature notes are noise in a CLI run.
-        warnings.simplefilter("ignore", PlacementWarning)
-        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        outcome = (search_fn or search.run_search)(
-            config,
-            objective,
-            storage,
-            storage_url=storage_url,
-            baselines=baselines,
-            sparse=sparse,
-            fresh=fresh,
-            progress=progress,
+    if stored is not None:
+        outcome = stored
+    else:
+        assert objective is not None
+        sparse = search.sparse_layouts(
+            indices, space, catalog, driving_inputs=config.sensitivity.driving_inputs, targets=config.targets, n=config.search.n_sparse
         )
+        try:
+            with warnings.catch_warnings():
+                # Placement warnings are counted per evaluation by the evaluator; optuna's
+                # experimental-feature notes are noise in a CLI run.
+                warnings.simplefilter("ignore", PlacementWarning)
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                outcome = search.run_search(
+                    config,
+                    objective,
+                    spec=spec,
+                    options=options,
+                    baselines=baselines,
+                    sparse=sparse,
+                    fresh=fresh,
+                    progress=progress,
+                    study_attrs={"data": data_text, "validation": validation},
+                )
+        except PlacementError:
+            # A storage that cannot be opened or a study that does not match: leave no
+            # empty results folder behind.
+            if made_out:
+                discard_results_dir(out)
+            raise
     timings["search"] = time.perf_counter() - t
     say(
         f"search: {outcome.n_run} new trials ({outcome.n_before} before), {outcome.n_evaluated} evaluations, "
-        f"{outcome.n_duplicates} duplicates ({timings['search']:.1f} s)"
+        f"{outcome.n_duplicates} duplicates" + (f", {outcome.n_lost} lost and retried" if outcome.n_lost else "") + f" ({timings['search']:.1f} s)"
     )
 
-    # 5. reports, into a temporary folder first --------------------------------
+    # 5. reports -------------------------------------------------------------------
+    all_trials = outcome.study.get_trials(deepcopy=False)
+    reached = {t.user_attrs.get(search.ATTR_KEY) for t in search.counted_trials(all_trials)}
+    answers: dict[str, dict[str, Any]] = {}
+    if objective is not None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PlacementWarning)
+            # Baselines the search did not reach (fewer trials than enqueued): evaluated
+            # here, outside the study, so that baselines.csv always has their numbers.
+            answers = {name: objective.evaluate_set(s) for name, s in baselines.items() if s.key not in reached}
+    facts = {
+        "data": data_text,
+        "sampler": config.search.sampler,
+        "n_new": outcome.n_run,
+        "budget": config.search.budget,
+        "sensitivity_undefined": int(getattr(smap.result, "n_undefined", 0)) + int(indices.isna().to_numpy().sum() if indices is not None else 0),
+        "sensitivity_warnings": n_sens_warnings,
+        "windows": config.features.windows,
+        "data_source": config.data.source,
+        "max_mre": config.search.max_mre,
+        "threshold": config.sensitivity.threshold,
+    }
+    timings["_t0"] = t_start
     t = time.perf_counter()
-    study = outcome.study
-    trials = trials_frame(study.get_trials(deepcopy=False), targets=config.targets)
-    objectives = config.metric_names()
-    pareto = pareto_frame(trials, objectives=objectives)
-    rows: dict[str, dict[str, Any]] = {}
-    first_by_key = trials[trials["duplicate_of"].isna() & (trials["config_key"] != "")].drop_duplicates("config_key").set_index("config_key")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlacementWarning)
-        for name, s in baselines.items():
-            if s.key in first_by_key.index:
-                r = first_by_key.loc[s.key]
-                rows[name] = {"number": int(r["number"]), **{c: s.key if c == "config_key" else r[c] for c in trial_row({}, targets=config.targets)}}
-            else:  # not reached by the search (fewer trials than enqueued): evaluate now
-                attrs = objective._answer(s, -1).attrs
-                rows[name] = {"number": pd.NA, **trial_row(attrs, targets=config.targets)}
-    base = baselines_frame(rows, pareto, objectives=objectives, reference=_paper_reference(baselines))
-
-    notes: list[str] = []
-    validation = None
-    if evaluator.validation.size:
-        validation = {
-            "n_pool": int(evaluator.pool.size),
-            "n_validation": int(evaluator.validation.size),
-            "scheme": _pool_scheme(config),
-            "n_bootstrap": int(config.evaluation.n_bootstrap),
-            "confidence": float(config.evaluation.confidence),
-        }
-    tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
-    try:
-        (tmp / "figures").mkdir()
-        trials.to_csv(tmp / "trials.csv", index=False, float_format="%.6g")
-        pareto.to_csv(tmp / "pareto.csv", index=False, float_format="%.6g")
-        base.to_csv(tmp / "baselines.csv", index=False, float_format="%.6g")
-        # The selected features of the front and the baselines, apart from the numbers.
-        pd.concat(
-            [features_frame(pareto, targets=config.targets), features_frame(base, targets=config.targets)], ignore_index=True
-        ).to_csv(tmp / "features.csv", index=False)
-        from .report.sensitivity import write_sensitivity_csv
-
-        write_sensitivity_csv(smap, tmp / "sensitivity.csv")
-        (tmp / "study.yaml").write_text(
-            "# The study as run, every default filled in (placement.config).\n"
-            + yaml.safe_dump(_masked_dump(config), sort_keys=False, allow_unicode=True),
-            encoding="utf-8",
-        )
-        if config.report.figures:
-            _figures(config, trials, pareto, base, smap, signals, tmp / "figures", notes, debug=debug, validation=validation)
-        dashboard = None
-        if storage_url != "memory":
-            dashboard = f"optuna-dashboard {storage_url}"
-        timings["reports"] = time.perf_counter() - t
-        timings["total"] = time.perf_counter() - t_start
-        from .report.summary import summary_markdown, write_summary
-
-        facts = {
-            "data": data_text,
-            "sampler": config.search.sampler,
-            "n_new": outcome.n_run,
-            "budget": config.search.budget,
-            "sensitivity_undefined": int(getattr(smap.result, "n_undefined", 0)) + int(indices.isna().to_numpy().sum() if indices is not None else 0),
-            "sensitivity_warnings": n_sens_warnings,
-            "storage": storage_url,
-            "validation": validation,
-            "windows": config.features.windows,
-            "data_source": config.data.source,
-            "max_mre": config.search.max_mre,
-            "threshold": config.sensitivity.threshold,
-        }
-        text = summary_markdown(
-            name=config.name,
-            description=config.description,
-            targets=config.targets,
-            trials=trials,
-            pareto=pareto,
-            baselines=base,
+    reports = write_reports(
+        ReportInput(
+            config=config,
+            trials=all_trials,
+            baselines=baselines,
+            baseline_answers=answers,
+            smap=smap,
+            signals=signals,
             facts=facts,
-            timings=timings,
-            dashboard=dashboard,
-        )
-        if notes:
-            text += "\n## Notes\n\n" + "\n".join(f"- {n}" for n in notes) + "\n"
-        write_summary(tmp / "summary.md", text)
-        files = _move_into(tmp, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    say(f"reports: {len(files)} files in {out} ({time.perf_counter() - t:.1f} s)")
+            validation=validation,
+            storage_url=spec.dashboard_url or "memory",
+        ),
+        out,
+        timings=timings,
+        debug=debug,
+    )
+    say(f"reports: {len(reports.files)} files in {out} ({time.perf_counter() - t:.1f} s)")
     return StudyResult(
         out_dir=out,
-        trials=trials,
-        pareto=pareto,
-        baselines=base,
-        files=files,
-        storage_url=storage_url,
-        dashboard=dashboard,
+        trials=reports.trials,
+        pareto=reports.pareto,
+        baselines=reports.baselines,
+        files=reports.files,
+        storage_url=spec.display,
+        dashboard=reports.dashboard,
         timings=timings,
         n_new=outcome.n_run,
-        notes=notes,
+        notes=outcome.notes + reports.notes,
     )
-
-
-def _figures(
-    config: StudyConfig,
-    trials: pd.DataFrame,
-    pareto: pd.DataFrame,
-    baselines: pd.DataFrame,
-    smap: Any,
-    signals: Any,
-    folder: Path,
-    notes: list[str],
-    *,
-    debug: bool,
-    validation: Mapping[str, Any] | None = None,
-) -> None:
-    """Every figure; one that fails is noted (and raised with ``debug``), the rest still drawn."""
-    from .report.figures import plot_pareto, plot_position_type_frequency
-
-    def attempt(what: str, fn: Callable[[], Any]) -> None:
-        try:
-            fn()
-        except Exception as exc:  # a figure must not cost the engineer the study
-            if debug:
-                raise
-            notes.append(f"figure {what} not drawn: {exc.__class__.__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
-            traceback.clear_frames(exc.__traceback__)
-
-    attempt("pareto", lambda: plot_pareto(trials, pareto, baselines, folder / "pareto.png", budget=config.search.budget, title=f"{config.name}: cost against error", validation=validation))
-    attempt(
-        "position_type_frequency",
-        lambda: plot_position_type_frequency(pareto, folder / "position_type_frequency.png", types=config.space.types, positions=config.space.positions),
-    )
-
-    def sensitivity() -> None:
-        from .report.sensitivity import plot_sensitivity
-
-        # First-order index of the targets' main driving inputs (the paper's Figures 7-8),
-        # which is what the feature selection reads; then every input's map, one file each.
-        main_inputs = [config.sensitivity.driving_inputs[f][0] for f in config.targets if config.sensitivity.driving_inputs.get(f)]
-        inputs = [i for i in dict.fromkeys(main_inputs) if i in config.sensitivity.inputs] or None
-        plot_sensitivity(smap, folder / "sensitivity_S.png", value="S", inputs=inputs, title=f"{config.name}: first-order MDRM index S")
-        for name in config.sensitivity.inputs:
-            plot_sensitivity(
-                smap, folder / f"sensitivity_S_{name}.png", value="S", inputs=[name], title=f"{config.name}: first-order MDRM index S of {name}"
-            )
-
-    attempt("sensitivity", sensitivity)
-    if config.report.signals:
-
-        def signal_figures() -> None:
-            from .report.signals import plot_signals
-
-            # The paper's Figures 9-12 need pure slip sweeps: the model simulates them;
-            # a dataset is drawn as it is (its sweep rows, if it has them).
-            source = _model() if config.data.source == "model" else signals
-            plot_signals(source, path=folder / "signals")
-
-        attempt("signals", signal_figures)
-
-

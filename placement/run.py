@@ -39,9 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("study", help="the study file (YAML)")
     p.add_argument("--n-trials", type=int, default=None, metavar="N", help="total trials of the study (overrides search.n_trials)")
     p.add_argument("--seed", type=int, default=None, help="study seed (overrides seed; a stored study needs the same one)")
-    p.add_argument("--storage", default=None, metavar="URL", help="optuna storage URL, or 'memory' (default: sqlite in the results folder)")
+    p.add_argument("--storage", default=None, metavar="URL", help="optuna storage: a journal file, sqlite:///file.db, a SQLAlchemy URL, or 'memory' (default: study.journal in the results folder)")
     p.add_argument("--out", default=None, metavar="DIR", help="results folder (default results/<name>)")
-    p.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes on this machine sharing the study (default 1; N > 1 uses results/<name>/study.journal unless --storage is given)")
+    p.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes on this machine sharing the study (default 1)")
     p.add_argument("--report-only", action="store_true", help="run no trial: write the reports of the stored study (e.g. a shared --storage postgresql+psycopg2://…)")
     p.add_argument("--heartbeat", type=int, default=None, metavar="S", help="seconds between heartbeats of workers on a database server (default 20; a trial is stale after 3)")
     p.add_argument("--fresh", action="store_true", help="delete a stored study of the same name and start over (default: resume it)")
@@ -69,7 +69,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .outputs import check_results_dir
         from .pipeline import run_study
         from .report.summary import front_text
-        from .workers import cli_hooks
+        from .search import WorkerOptions
+        from .storage import DEFAULT_HEARTBEAT_S, resolve
 
         config = load_config(args.study).with_overrides(n_trials=args.n_trials, seed=args.seed, out=args.out, storage=args.storage)
         # Before the storage is resolved: an unwritable folder is reported as such, not
@@ -78,8 +79,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         for warning in config_warnings(config):
             print(f"placement: warning: {warning}", file=sys.stderr, flush=True)
         say(f"study {config.name}: {config.search.n_trials} trials, sampler {config.search.sampler}, results in {config.results_dir()}")
-        hooks = cli_hooks(config, workers=args.workers, report_only=args.report_only, heartbeat=args.heartbeat)
-        result = run_study(config, fresh=args.fresh, progress=not (args.no_progress or args.quiet), debug=args.debug, log=say, **hooks)
+        options = WorkerOptions(workers=args.workers, heartbeat_interval=DEFAULT_HEARTBEAT_S if args.heartbeat is None else args.heartbeat)
+        spec = resolve(config.search.storage, results_dir=config.results_dir(), workers=1 if args.report_only else args.workers)
+        result = run_study(
+            config,
+            storage=spec,
+            workers=options,
+            report_only=args.report_only,
+            fresh=args.fresh,
+            progress=not (args.no_progress or args.quiet),
+            debug=args.debug,
+            log=say,
+        )
     except PlacementError as exc:
         if args.debug:
             raise

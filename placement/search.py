@@ -37,10 +37,16 @@ Storage
 
 from __future__ import annotations
 
+import contextlib
+import copy
 import hashlib
 import itertools
 import json
 import math
+import os
+import socket
+import threading
+import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -52,22 +58,45 @@ import pandas as pd
 from optuna.distributions import CategoricalDistribution, IntDistribution
 from optuna.trial import FrozenTrial, TrialState
 
-from .config import AXIS_SUBSETS, SpaceConfig, StudyConfig
-from .errors import ConfigError
-from .names import POSITIONS
+from .config import SpaceConfig, StudyConfig
+from .errors import ConfigError, PlacementError
+from .seeds import worker_seed
 from .sensors import Placement, SensorCatalog, SensorSet
+from .storage import (
+    ATTR_CLAIM,
+    ATTR_WORKER,
+    DEFAULT_HEARTBEAT_S,
+    SessionLock,
+    StorageSpec,
+    StudyLock,
+    discard_pending,
+    fail_lost_trials,
+    flush,
+    open_storage,
+    retried_numbers,
+    storage_fault,
+)
 
 __all__ = [
     "SearchSpace",
     "Objective",
     "make_sampler",
-    "make_storage",
-    "display_url",
     "open_study",
     "sparse_layouts",
     "finished_trials",
     "run_search",
+    "work",
+    "prepare_study",
+    "open_stored_study",
+    "WorkerOptions",
+    "EngineJob",
+    "EngineStats",
+    "SearchOutcome",
+    "Best",
+    "counted_trials",
+    "finished_count",
     "config_fingerprint",
+    "TRIAL_DELAY_ENV",
 ]
 
 #: User-attribute names (shared with the reports).
@@ -337,17 +366,53 @@ class Objective:
             out["max_mre"] = float(mre - self.max_mre)
         return out
 
-    def __call__(self, trial: optuna.Trial) -> tuple[float, ...]:
-        sensor_set = self.space.suggest(trial)
-        cached = self.cache.get(sensor_set.key)
+    def evaluate_set(self, sensor_set: SensorSet) -> dict[str, Any]:
+        """The user attributes a trial of ``sensor_set`` would get, without a trial (a report's baseline)."""
+        return self._answer(sensor_set, -1).attrs
+
+    def resolve(self, sensor_set: SensorSet, number: int, cached: _Answer | None) -> tuple[_Answer, dict[str, Any]]:
+        """The answer of trial ``number`` and the attributes to write: the cached one, or a new evaluation.
+
+        A new answer enters the cache at once (a later trial of the same set is
+        a duplicate of this one); :meth:`forget` takes it out again if the
+        trial does not finish.
+        """
         if cached is not None:
             self.n_duplicates += 1
-            answer = cached
-            attrs = {**cached.attrs, ATTR_DUPLICATE: cached.number}
-        else:
-            answer = self._answer(sensor_set, trial.number)
-            self.cache[sensor_set.key] = answer
-            attrs = answer.attrs
+            return cached, {**cached.attrs, ATTR_DUPLICATE: cached.number}
+        answer = self._answer(sensor_set, number)
+        dict.__setitem__(self.cache, sensor_set.key, answer)
+        return answer, answer.attrs
+
+    def forget(self, key: str | None, number: int) -> None:
+        """Drop the cached answer of trial ``number`` (its trial did not finish: a fault, an interrupt)."""
+        if key is None:
+            return
+        hit = dict.get(self.cache, key)
+        if hit is not None and hit.number == number:
+            dict.pop(self.cache, key)
+
+    def record(self, trial: optuna.Trial, answer: _Answer, attrs: Mapping[str, Any]) -> FrozenTrial:
+        """Write the answer into ``trial`` and finish it; returns the finished trial.
+
+        Besides optuna 5's named constraints, the constraint values are written
+        as the ``constraints`` list optuna-dashboard 0.21 reads (module docstring).
+        """
+        for k, v in attrs.items():
+            trial.set_user_attr(k, v)
+        for k, v in answer.constraints.items():
+            trial.set_constraint(k, v)
+        if answer.constraints:
+            trial.storage.set_trial_system_attr(trial._trial_id, _OLD_CONSTRAINTS, _old_constraints(answer.constraints))  # noqa: SLF001
+        if answer.values is None:
+            # NaN-free FAIL: samplers ignore the trial (see the module docstring).
+            return trial.study.tell(trial, state=TrialState.FAIL, skip_if_finished=True)
+        return trial.study.tell(trial, list(answer.values), skip_if_finished=True)
+
+    def __call__(self, trial: optuna.Trial) -> tuple[float, ...]:
+        """An objective for ``study.optimize`` (the engine itself uses :meth:`resolve` and :meth:`record`)."""
+        sensor_set = self.space.suggest(trial)
+        answer, attrs = self.resolve(sensor_set, trial.number, self.cache.get(sensor_set.key))
         for k, v in attrs.items():
             trial.set_user_attr(k, v)
         for k, v in answer.constraints.items():
@@ -400,59 +465,6 @@ def make_sampler(
             raise ConfigError("search.sampler: 'gp' needs PyTorch; pip install torch, or use nsga2/tpe/random") from None
         return optuna.samplers.GPSampler(seed=seed, n_startup_trials=10)
     raise ConfigError(f"search.sampler: unknown {name!r}; use nsga2, tpe, random or gp")
-
-
-# ------------------------------------------------------------------------- storage
-
-
-def display_url(url: str) -> str:
-    """The storage URL with any password masked (for logs and reports)."""
-    if "://" not in url:
-        return url
-    try:
-        from sqlalchemy.engine import make_url
-
-        return make_url(url).render_as_string(hide_password=True)
-    except Exception:  # not a SQLAlchemy URL: hide everything between scheme and host
-        scheme, rest = url.split("://", 1)
-        return f"{scheme}://***@{rest.split('@', 1)[1]}" if "@" in rest else url
-
-
-def _sqlite_pragmas(storage: optuna.storages.RDBStorage) -> None:
-    from sqlalchemy import event
-
-    @event.listens_for(storage.engine, "connect")
-    def _on_connect(dbapi_connection: Any, _record: Any) -> None:  # pragma: no cover - called by SQLAlchemy
-        cursor = dbapi_connection.cursor()
-        cursor.execute("PRAGMA journal_mode=WAL")
-        cursor.execute("PRAGMA synchronous=NORMAL")
-        cursor.close()
-
-    storage.engine.dispose()  # the connection made while creating tables predates the pragmas
-
-
-def make_storage(url: str | None, *, default_path: Path) -> tuple[optuna.storages.BaseStorage, str]:
-    """The study storage and its display URL (password masked).
-
-    Parameters
-    ----------
-    url : str or None
-        None: SQLite at ``default_path``; ``"memory"``: in memory; otherwise a
-        SQLAlchemy URL (``sqlite:///…``, ``postgresql+psycopg2://…``).
-    default_path : Path
-        Where the default SQLite file goes (its folder must exist).
-    """
-    if url == "memory":
-        return optuna.storages.InMemoryStorage(), "memory"
-    if url is None:
-        url = f"sqlite:///{Path(default_path).resolve()}"
-    try:
-        storage = optuna.storages.RDBStorage(url)
-    except Exception as exc:
-        raise ConfigError(f"--storage: cannot open {display_url(url)} ({exc.__class__.__name__}); check the URL and the driver") from None
-    if url.startswith("sqlite"):
-        _sqlite_pragmas(storage)
-    return storage, display_url(url)
 
 
 # --------------------------------------------------------------------------- study
@@ -596,9 +608,488 @@ def sparse_layouts(
     return list(out.values())
 
 
+# ------------------------------------------------------------------ the engine
+
+
+@dataclass(frozen=True)
+class WorkerOptions:
+    """How the workers of one run behave.
+
+    Parameters
+    ----------
+    workers : int
+        Worker processes on this machine (1: the engine runs in this process).
+    heartbeat_interval : int
+        Seconds between heartbeats of a running trial on RDB storage.
+    grace_period : int, optional
+        Seconds without heartbeat before a trial is stale (default 3 intervals).
+    max_restarts : int, optional
+        Replacement workers this run may start for workers that died (default
+        ``workers``).
+    max_retry : int
+        How often one lost trial's parameters are retried.
+    poll_s : float
+        Seconds between checks of the launcher (children, progress) and of a
+        waiting worker.
+    """
+
+    workers: int = 1
+    heartbeat_interval: int = DEFAULT_HEARTBEAT_S
+    grace_period: int | None = None
+    max_restarts: int | None = None
+    max_retry: int = 3
+    poll_s: float = 0.2
+
+    def __post_init__(self) -> None:
+        if self.workers < 1:
+            raise ConfigError(f"--workers: must be >= 1, got {self.workers}")
+        if self.heartbeat_interval < 1:
+            raise ConfigError(f"--heartbeat: must be >= 1 s, got {self.heartbeat_interval}")
+
+
+#: Environment variable of the test-only per-trial delay: every trial sleeps this long
+#: (seconds) before it proposes its configuration, so that a test can kill a worker
+#: mid-trial deterministically.  Never set it in a real study.
+TRIAL_DELAY_ENV = "PLACEMENT_TEST_TRIAL_DELAY_S"
+_ATTR_SERIALS = "placement:n_workers"  # study system attribute: workers ever started
+_OLD_CONSTRAINTS = "constraints"  # optuna-dashboard 0.21's place for constraint values
+_CONSTRAINT_ORDER = ("budget", "max_mre")
+
+
+def counted_trials(trials: Sequence[FrozenTrial]) -> list[FrozenTrial]:
+    """The trials that use up the budget: COMPLETE, or FAIL with an evaluated configuration.
+
+    A FAIL trial that was retried (its worker died, or the run stopped during
+    it) does not count, even if it had set some attributes before.
+    """
+    retried = retried_numbers(trials)
+    return [
+        t
+        for t in trials
+        if t.state == TrialState.COMPLETE or (t.state == TrialState.FAIL and ATTR_KEY in t.user_attrs and t.number not in retried)
+    ]
+
+
+def finished_count(study: optuna.Study) -> int:
+    """Finished trials of ``study`` in the sense of :func:`counted_trials`."""
+    return len(counted_trials(study.get_trials(deepcopy=False)))
+
+
+def _without_old_constraints(t: FrozenTrial) -> FrozenTrial:
+    """A copy whose ``constraints`` are optuna 5's named ones only (no doubled list)."""
+    if _OLD_CONSTRAINTS not in t.system_attrs:
+        return t
+    c = copy.copy(t)
+    c.system_attrs = {k: v for k, v in t.system_attrs.items() if k != _OLD_CONSTRAINTS}
+    return c
+
+
+def _prime(objective: "Objective", trials: Sequence[FrozenTrial]) -> int:
+    """Fill the cache from the counted trials only (a lost trial's partial answer is no answer)."""
+    return objective.prime(_without_old_constraints(t) for t in counted_trials(trials))
+
+
+class _SharedCache(dict):
+    """``Objective.cache`` of a worker that shares the study with other processes.
+
+    A miss refreshes the cache from the storage, then either claims the key for
+    the current trial (returns None: evaluate it) or waits for the running trial
+    that claimed it and returns its answer.
+    """
+
+    def __init__(self, data: Mapping[str, Any], *, objective: "Objective", study: optuna.Study, lock: StudyLock, poll_s: float, heartbeat: bool) -> None:
+        super().__init__(data)
+        self._objective = objective
+        self._study = study
+        self._lock = lock
+        self._poll_s = poll_s
+        self._heartbeat = heartbeat
+        self._trial: optuna.Trial | None = None
+        self.n_waited = 0
+
+    def bind(self, trial: optuna.Trial | None) -> None:
+        self._trial = trial
+
+    def refresh(self) -> int:
+        return _prime(self._objective, self._study.get_trials(deepcopy=False))
+
+    def get(self, key: str, default: Any = None) -> Any:  # type: ignore[override]
+        hit = super().get(key)
+        if hit is not None or self._trial is None:
+            return hit if hit is not None else default
+        trial = self._trial
+        while True:
+            self.refresh()
+            hit = super().get(key)
+            if hit is not None:
+                return hit
+            with self._lock:
+                holder = None
+                for t in self._study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+                    if t._trial_id != trial._trial_id and t.system_attrs.get(ATTR_CLAIM) == key:  # noqa: SLF001
+                        holder = t.number
+                        break
+                if holder is None:
+                    trial.storage.set_trial_system_attr(trial._trial_id, ATTR_CLAIM, key)  # noqa: SLF001
+                    return default
+            # Another worker is evaluating this configuration: wait for its answer
+            # (or for its trial to be lost, then claim the key ourselves).
+            self.n_waited += 1
+            storage = self._study._storage  # noqa: SLF001
+            holder_id = storage.get_trial_id_from_study_id_trial_number(self._study._study_id, holder)  # noqa: SLF001
+            while True:
+                time.sleep(self._poll_s)
+                if self._heartbeat:
+                    _fail_stale(self._study)
+                if storage.get_trial(holder_id).state != TrialState.RUNNING:
+                    break
+
+
+def _fail_stale(study: optuna.Study) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)
+
+
+class _Heartbeat:
+    """Record a trial's heartbeat every ``interval`` s in a thread (RDB storage only)."""
+
+    def __init__(self, storage: Any, trial_id: int, interval: float | None) -> None:
+        self.storage, self.trial_id, self.interval = storage, trial_id, interval
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def __enter__(self) -> "_Heartbeat":
+        if self.interval:
+            self.storage.record_heartbeat(self.trial_id)
+            self._thread = threading.Thread(target=self._run, name=f"heartbeat-{self.trial_id}", daemon=True)
+            self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.interval):
+            with contextlib.suppress(Exception):  # a missed beat is not fatal; the next one may pass
+                self.storage.record_heartbeat(self.trial_id)
+
+    def __exit__(self, *_exc: Any) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+
+
+def _old_constraints(constraints: Mapping[str, float]) -> list[float]:
+    """optuna 5's named constraints as the list optuna-dashboard 0.21 reads, in a fixed order."""
+    order = [n for n in _CONSTRAINT_ORDER if n in constraints] + sorted(n for n in constraints if n not in _CONSTRAINT_ORDER)
+    return [float(constraints[n]) for n in order]
+
+
+class Best:
+    """Running best feasible combined MRE, for the progress bar.
+
+    Parameters
+    ----------
+    trials : iterable of FrozenTrial
+        Trials already finished (a resumed study).
+    """
+
+    def __init__(self, trials: Iterable[FrozenTrial] = ()) -> None:
+        self.mre: float | None = None
+        self.cost = float("nan")
+        for t in trials:
+            self.update(t)
+
+    def update(self, trial: FrozenTrial) -> None:
+        """Take ``trial`` into account (anything but a feasible COMPLETE trial is ignored)."""
+        if trial.state != TrialState.COMPLETE or not trial.user_attrs.get(ATTR_FEASIBLE):
+            return
+        m = trial.user_attrs.get("mre")
+        if m is not None and (self.mre is None or m < self.mre):
+            self.mre, self.cost = float(m), float(trial.user_attrs.get(ATTR_COST, float("nan")))
+
+    def text(self) -> str:
+        """``best mre 1.23 % @ 85 €`` or ``no feasible trial yet``."""
+        return "no feasible trial yet" if self.mre is None else f"best mre {self.mre:.2f} % @ {self.cost:.0f} €"
+
+
+@dataclass
+class EngineJob:
+    """Everything one engine run needs (picklable for a spawned worker process).
+
+    Attributes
+    ----------
+    spec : StorageSpec
+    config : StudyConfig
+    objective : Objective
+    serial : int
+        The worker's serial number in the study (:func:`placement.seeds.worker_seed`).
+    options : WorkerOptions
+    exclusive : bool
+        This engine is the study's only writer (one worker, a local file or
+        memory): it counts the budget itself, its cache is complete, and a
+        journal file is written once per trial.
+    progress : bool
+        Draw a progress bar (the in-process engine; the supervisor draws one for
+        worker processes).
+    storage : optuna storage, optional
+        The launcher's handle, reused in-process (never sent to a child).
+    """
+
+    spec: StorageSpec
+    config: StudyConfig
+    objective: "Objective"
+    serial: int
+    options: WorkerOptions
+    exclusive: bool = False
+    progress: bool = False
+    storage: Any = None
+
+    def __getstate__(self) -> dict[str, Any]:  # a live storage handle does not cross processes
+        return {**self.__dict__, "storage": None}
+
+
+@dataclass
+class EngineStats:
+    """What one engine run did, or how it failed (sent back by a worker process)."""
+
+    serial: int
+    n_run: int = 0
+    n_waited: int = 0
+    error: str | None = None
+    error_type: str | None = None
+    user_error: bool = False
+    fault: bool = False
+
+
+def _owner(serial: int) -> str:
+    return f"{socket.gethostname()}:{os.getpid()}:{serial}"
+
+
+def _one_blas_thread() -> contextlib.ExitStack:
+    """Limit BLAS to one thread for the trial loop (undone by ``close()``).
+
+    The evaluator's least-squares problems are small (tens of neurons): more
+    BLAS threads cost more in synchronisation than they gain, and N workers with
+    full-width pools oversubscribe the cores (figures: README, "Performance").
+    """
+    stack = contextlib.ExitStack()
+    with contextlib.suppress(ImportError):
+        from threadpoolctl import threadpool_limits
+
+        stack.enter_context(threadpool_limits(limits=1, user_api="blas"))
+    return stack
+
+
+def work(job: EngineJob) -> EngineStats:
+    """The search engine: run trials of the study until ``n_trials`` have finished.
+
+    The one trial loop of ``placement``, run in the launching process for one
+    worker and in each worker process for several (``placement.workers``).
+    A trial is asked for under the study lock against the budget (finished plus
+    running trials), its configuration proposed and answered from the cache or
+    evaluated, and its answer written and told; only then is it finished.
+
+    Faults
+        A storage call that fails raises :class:`~placement.errors.StorageFault`
+        naming the cause; the trial is not finished (left RUNNING for the
+        recovery of lost trials, or, on a batched journal, never written) and
+        its answer is dropped from the cache, so a rerun evaluates the set again.
+        An interrupt (Ctrl-C) leaves the trial the same way.
+
+    Parameters
+    ----------
+    job : EngineJob
+
+    Returns
+    -------
+    EngineStats
+    """
+    config, spec, options = job.config, job.spec, job.options
+    n_target = config.search.n_trials
+    heartbeat = options.heartbeat_interval if spec.kind == "rdb" else None
+    try:
+        storage = (
+            job.storage
+            if job.storage is not None and spec.kind != "rdb"
+            else open_storage(spec, heartbeat_interval=heartbeat, grace_period=options.grace_period, max_retry=options.max_retry, exclusive=job.exclusive)
+        )
+        sampler = make_sampler(config.search.sampler, seed=worker_seed(config.seed, job.serial), n_trials=n_target, population_size=config.search.population_size)
+        study = optuna.load_study(study_name=config.name, storage=storage, sampler=sampler)
+        trials = study.get_trials(deepcopy=False)
+    except PlacementError:
+        raise
+    except Exception as exc:
+        raise storage_fault(exc, spec) from exc
+    lock = StudyLock(spec, name=f"study:{config.name}")
+    objective = job.objective
+    _prime(objective, trials)
+    cache: _SharedCache | None = None
+    if not job.exclusive:
+        cache = _SharedCache(objective.cache, objective=objective, study=study, lock=lock, poll_s=options.poll_s, heartbeat=bool(heartbeat))
+        objective.cache = cache
+    counted = counted_trials(trials)
+    n_done = len(counted)
+    best = Best(counted)
+    owner = _owner(job.serial)
+    stats = EngineStats(job.serial)
+    delay = float(os.environ.get(TRIAL_DELAY_ENV, "0") or 0)
+    bar = None
+    blas = _one_blas_thread()
+    if job.progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=max(0, n_target - n_done), desc=config.name, unit="trial", dynamic_ncols=True, leave=True)
+        bar.set_postfix_str(best.text(), refresh=False)
+    try:
+        while True:
+            trial: optuna.Trial | None = None
+            key: str | None = None
+            stage = "storage"
+            try:
+                if job.exclusive:
+                    if n_done >= n_target:
+                        break
+                    trial = _ask(study)
+                    storage.set_trial_system_attr(trial._trial_id, ATTR_WORKER, owner)  # noqa: SLF001
+                else:
+                    if heartbeat:
+                        _fail_stale(study)
+                    with lock:
+                        trials = study.get_trials(deepcopy=False)
+                        n_done = len(counted_trials(trials))
+                        if n_done >= n_target:
+                            break
+                        if n_done + sum(t.state == TrialState.RUNNING for t in trials) < n_target:
+                            trial = _ask(study)
+                            storage.set_trial_system_attr(trial._trial_id, ATTR_WORKER, owner)  # noqa: SLF001
+                    if trial is None:
+                        # The rest of the budget is running elsewhere; one of those trials may
+                        # still be lost and retried, so wait rather than leave.
+                        time.sleep(options.poll_s)
+                        continue
+                with _Heartbeat(storage, trial._trial_id, heartbeat):  # noqa: SLF001
+                    if delay > 0:
+                        time.sleep(delay)
+                    sensor_set = objective.space.suggest(trial)
+                    key = sensor_set.key
+                    if cache is not None:
+                        cache.bind(trial)
+                    cached = objective.cache.get(key)  # shared: claims the key, or waits for its owner
+                    if cache is not None:
+                        cache.bind(None)
+                    stage = "evaluation"
+                    answer, attrs = objective.resolve(sensor_set, trial.number, cached)
+                    stage = "storage"
+                    frozen = objective.record(trial, answer, attrs)
+                    flush(storage)
+            except BaseException as exc:
+                if trial is not None:
+                    objective.forget(key, trial.number)
+                discard_pending(storage)
+                if stage == "storage" and isinstance(exc, Exception) and not isinstance(exc, PlacementError):
+                    raise storage_fault(exc, spec) from exc
+                raise
+            stats.n_run += 1
+            n_done += 1
+            best.update(frozen)
+            if bar is not None:
+                bar.set_postfix_str(best.text(), refresh=False)
+                bar.update(1)
+    finally:
+        blas.close()
+        if bar is not None:
+            bar.close()
+        lock.close()
+        if cache is not None:
+            stats.n_waited = cache.n_waited
+            objective.cache = dict(cache)
+        if spec.kind == "rdb":
+            storage.remove_session()
+    return stats
+
+
+def _ask(study: optuna.Study) -> optuna.Trial:
+    with warnings.catch_warnings():
+        # optuna warns that heartbeats are meant for Study.optimize; the engine records
+        # them itself (_Heartbeat) and fails stale trials.
+        warnings.filterwarnings("ignore", message="Heartbeat of storage", category=UserWarning)
+        return study.ask()
+
+
+# --------------------------------------------------------------- the session
+
+
+def claim_serials(study: optuna.Study, lock: StudyLock, n: int) -> list[int]:
+    """``n`` worker serials never used by this study (on any machine)."""
+    with lock:
+        storage = study._storage  # noqa: SLF001
+        first = int(storage.get_study_system_attrs(study._study_id).get(_ATTR_SERIALS, 0))  # noqa: SLF001
+        storage.set_study_system_attr(study._study_id, _ATTR_SERIALS, first + n)  # noqa: SLF001
+    return list(range(first, first + n))
+
+
+def prepare_study(
+    config: StudyConfig,
+    space: SearchSpace,
+    storage: optuna.storages.BaseStorage,
+    lock: StudyLock,
+    *,
+    baselines: Mapping[str, SensorSet],
+    sparse: Sequence[SensorSet],
+    fresh: bool,
+    study_attrs: Mapping[str, Any] | None = None,
+) -> tuple[optuna.Study, bool, list[str]]:
+    """Create the study with its enqueued baselines and sparse layouts, or load it; once, under the lock.
+
+    ``study_attrs`` are stored as study user attributes of a new study (what the
+    reports of a ``--report-only`` run read instead of rebuilding the data).
+
+    Returns
+    -------
+    study, created, enqueued
+        ``enqueued`` names the sets put in the queue (each distinct set once).
+    """
+    sampler = make_sampler(config.search.sampler, seed=worker_seed(config.seed, 0), n_trials=config.search.n_trials, population_size=config.search.population_size)
+    enqueued: list[str] = []
+    with lock:
+        study, created = open_study(config, space, storage, sampler=sampler, fresh=fresh)
+        if created:
+            names = [n for n, on in (("budget", config.search.budget is not None), ("max_mre", config.search.max_mre is not None)) if on]
+            study.set_user_attr("constraint_names", names)
+            for k, v in (study_attrs or {}).items():
+                study.set_user_attr(k, _clean(v))
+            seen: set[str] = set()
+            for name, s in list(baselines.items()) + [(f"sparse_{i + 1}", s) for i, s in enumerate(sparse)]:
+                if s.key in seen:
+                    continue
+                seen.add(s.key)
+                study.enqueue_trial(space.encode(s), user_attrs={ATTR_ENQUEUED: name})
+                enqueued.append(name)
+    return study, created, enqueued
+
+
 @dataclass
 class SearchOutcome:
-    """What :func:`run_search` did."""
+    """What :func:`run_search` did; the counts are read from the storage, as the reports read them.
+
+    Attributes
+    ----------
+    study : optuna.Study
+    storage_url : str
+        Password masked.
+    created : bool
+    n_before, n_run : int
+        Finished trials before this run, and finished by it.
+    n_evaluated, n_duplicates : int
+        Of this run's finished trials: those that evaluated their set, and those
+        answered from the cache (``duplicate_of``).
+    n_lost : int
+        Trials of this or an earlier run that were lost (worker killed, run
+        interrupted, storage fault) and are retried.
+    seconds : float
+    enqueued : list of str
+    notes : list of str
+        What the run should tell its user (a worker that died).
+    """
 
     study: optuna.Study
     storage_url: str
@@ -609,99 +1100,163 @@ class SearchOutcome:
     n_duplicates: int
     seconds: float
     enqueued: list[str] = field(default_factory=list)
-
-
-class _Best:
-    """Running best feasible combined MRE, for the progress bar (no storage reads)."""
-
-    def __init__(self, trials: Iterable[FrozenTrial] = ()) -> None:
-        self.mre: float | None = None
-        self.cost = float("nan")
-        for t in trials:
-            self.update(t)
-
-    def update(self, trial: FrozenTrial) -> None:
-        if trial.state != TrialState.COMPLETE or not trial.user_attrs.get(ATTR_FEASIBLE):
-            return
-        m = trial.user_attrs.get("mre")
-        if m is not None and (self.mre is None or m < self.mre):
-            self.mre, self.cost = float(m), float(trial.user_attrs.get(ATTR_COST, float("nan")))
-
-    def text(self) -> str:
-        return "no feasible trial yet" if self.mre is None else f"best mre {self.mre:.2f} % @ {self.cost:.0f} €"
+    n_lost: int = 0
+    notes: list[str] = field(default_factory=list)
 
 
 def run_search(
     config: StudyConfig,
     objective: Objective,
-    storage: optuna.storages.BaseStorage,
     *,
-    storage_url: str,
+    spec: StorageSpec,
+    storage: optuna.storages.BaseStorage | None = None,
+    options: WorkerOptions | None = None,
     baselines: Mapping[str, SensorSet],
     sparse: Sequence[SensorSet] = (),
     fresh: bool = False,
     progress: bool = True,
-    callbacks: Sequence[Callable[[optuna.Study, FrozenTrial], None]] = (),
+    study_attrs: Mapping[str, Any] | None = None,
 ) -> SearchOutcome:
-    """Create or resume the study and run it up to ``config.search.n_trials`` trials.
+    """Create or resume the study and run the engine until it has ``config.search.n_trials`` trials.
 
+    One worker runs :func:`work` in this process; several run it in worker
+    processes started and supervised by :func:`placement.workers.supervise`.
     On a new study the baselines and then the sparse layouts are enqueued first
-    (each once).  On a resumed study only ``n_trials`` minus the trials already
-    finished are run, and the dedup cache is primed from the stored trials.
+    (each once); a resumed study runs only the missing trials, with the cache
+    primed from the stored ones, after failing and re-enqueueing the trials of
+    runs that died.
+
+    Parameters
+    ----------
+    config : StudyConfig
+    objective : Objective
+    spec : StorageSpec
+        Where the study lives (:func:`placement.storage.resolve`).
+    storage : optuna storage, optional
+        An open handle on ``spec`` (e.g. a test's in-memory storage); default: opened here.
+    options : WorkerOptions, optional
+        Default: one worker.
+    baselines, sparse
+        Enqueued once, when the study is created.
+    fresh : bool
+        Delete a stored study of the same name first.
+    progress : bool
+        A progress bar on stderr with the best feasible error so far.
+    study_attrs : mapping, optional
+        Study user attributes of a new study (JSON-safe values).
+
+    Raises
+    ------
+    ConfigError
+        Several workers on a storage that cannot take them, another run holding
+        the file, a stored study that does not match.
+    StorageFault
+        The storage failed (disk full, permission, database gone).
+    PlacementError, RuntimeError
+        A worker failed: its message, the other workers stopped.
     """
-    import time
-
-    space = objective.space
-    sampler = make_sampler(
-        config.search.sampler,
-        seed=int(np.random.SeedSequence(config.seed).generate_state(1)[0]),
-        n_trials=config.search.n_trials,
-        population_size=config.search.population_size,
-    )
-    study, created = open_study(config, space, storage, sampler=sampler, fresh=fresh)
-    enqueued: list[str] = []
-    if created:
-        seen: set[str] = set()
-        for name, s in list(baselines.items()) + [(f"sparse_{i + 1}", s) for i, s in enumerate(sparse)]:
-            if s.key in seen:
-                continue
-            seen.add(s.key)
-            study.enqueue_trial(space.encode(s), user_attrs={ATTR_ENQUEUED: name})
-            enqueued.append(name)
-    done = finished_trials(study)
-    objective.prime(done)
-    n_before = len(done)
-    n_run = max(0, config.search.n_trials - n_before)
+    options = options or WorkerOptions()
+    if options.workers > 1 and not spec.parallel:
+        raise ConfigError(f"--workers {options.workers}: storage {spec.display} is not shared between processes; use a journal file or PostgreSQL")
+    exclusive = options.workers == 1 and spec.kind != "rdb"
     t0 = time.perf_counter()
-    if n_run:
-        bar = None
-        cbs = list(callbacks)
-        if progress:
-            from tqdm.auto import tqdm
-
-            bar = tqdm(total=n_run, desc=config.name, unit="trial", dynamic_ncols=True, leave=True)
-            best = _Best(done)
-            bar.set_postfix_str(best.text(), refresh=False)
-
-            def _tick(_study: optuna.Study, trial: FrozenTrial) -> None:
-                best.update(trial)
-                bar.set_postfix_str(best.text(), refresh=False)
-                bar.update(1)
-
-            cbs.append(_tick)
+    notes: list[str] = []
+    with SessionLock(spec):
+        if storage is None:
+            storage = open_storage(spec, exclusive=exclusive)
+        lock = StudyLock(spec, name=f"study:{config.name}")
         try:
-            study.optimize(objective, n_trials=n_run, callbacks=cbs, gc_after_trial=False, show_progress_bar=False)
+            try:
+                study, created, enqueued = prepare_study(config, objective.space, storage, lock, baselines=baselines, sparse=sparse, fresh=fresh, study_attrs=study_attrs)
+                # Trials of runs that died: on a local file every RUNNING trial (this
+                # run holds the session lock); on RDB those of dead local processes
+                # (other machines' lost trials are found by their heartbeats).
+                is_lost = (lambda _t: True) if spec.local_file or spec.kind == "memory" else _local_owner_dead
+                with lock:
+                    fail_lost_trials(study, is_lost=is_lost, max_retry=options.max_retry)
+                before = study.get_trials(deepcopy=False)
+                counted_before = {t.number for t in counted_trials(before)}
+                serials = claim_serials(study, lock, 1 if options.workers == 1 else options.workers) if len(counted_before) < config.search.n_trials else []
+                flush(storage)
+            except PlacementError:
+                raise
+            except Exception as exc:
+                discard_pending(storage)
+                raise storage_fault(exc, spec) from exc
+            if serials and options.workers == 1:
+                lock.close()
+                work(EngineJob(spec, config, objective, serials[0], options, exclusive=exclusive, progress=progress, storage=storage))
+            elif serials:
+                from .workers import supervise
+
+                lock.close()
+                notes += supervise(config, objective, study, spec, options, serials=serials, progress=progress, n_before=len(counted_before))
         finally:
-            if bar is not None:
-                bar.close()
+            lock.close()
+        try:
+            study = optuna.load_study(study_name=config.name, storage=storage)
+            after = study.get_trials(deepcopy=False)
+        except Exception as exc:
+            raise storage_fault(exc, spec) from exc
+    new = [t for t in counted_trials(after) if t.number not in counted_before]
     return SearchOutcome(
         study=study,
-        storage_url=storage_url,
+        storage_url=spec.display,
         created=created,
-        n_before=n_before,
-        n_run=n_run,
-        n_evaluated=objective.n_evaluated,
-        n_duplicates=objective.n_duplicates,
+        n_before=len(counted_before),
+        n_run=len(new),
+        n_evaluated=sum(1 for t in new if ATTR_DUPLICATE not in t.user_attrs and len(t.user_attrs.get(ATTR_KEY, "")) > 0),
+        n_duplicates=sum(1 for t in new if ATTR_DUPLICATE in t.user_attrs),
         seconds=time.perf_counter() - t0,
         enqueued=enqueued,
+        n_lost=len(retried_numbers(after)),
+        notes=notes,
     )
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def local_owner_dead(t: FrozenTrial) -> bool:
+    """A RUNNING trial whose worker ran on this machine and no longer exists."""
+    owner = t.system_attrs.get(ATTR_WORKER)
+    if not isinstance(owner, str) or owner.count(":") < 2:
+        return False
+    host, pid, _serial = owner.rsplit(":", 2)
+    return host == socket.gethostname() and pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid))
+
+
+_local_owner_dead = local_owner_dead
+
+
+def open_stored_study(config: StudyConfig, space: SearchSpace, spec: StorageSpec) -> SearchOutcome:
+    """The stored study of ``config``, for its reports only (``--report-only``): nothing runs.
+
+    Raises
+    ------
+    ConfigError
+        A memory storage, no storage file, no study of the config's name in the
+        storage, or one made from a study file that scores configurations
+        differently.
+    """
+    if spec.kind == "memory":
+        raise ConfigError("--report-only: a memory storage keeps nothing to report; give the --storage the study was run with")
+    if spec.local_file and spec.path is not None and not spec.path.exists():
+        # Opening it would create an empty storage file as a side effect.
+        raise ConfigError(f"--report-only: no study storage at {spec.display}; run the study first, or give the --storage it was run with")
+    storage = open_storage(spec)
+    names = optuna.get_all_study_names(storage)
+    if config.name not in names:
+        raise ConfigError(
+            f"--report-only: no study named {config.name!r} in {spec.display} (it has {', '.join(map(repr, names)) or 'none'}); run the study first or check --storage"
+        )
+    study, _ = open_study(config, space, storage, sampler=optuna.samplers.RandomSampler(seed=0), fresh=False)
+    n = len(counted_trials(study.get_trials(deepcopy=False)))
+    return SearchOutcome(study=study, storage_url=spec.display, created=False, n_before=n, n_run=0, n_evaluated=0, n_duplicates=0, seconds=0.0)

@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["STREAMS", "study_seeds"]
+__all__ = ["STREAMS", "study_seeds", "worker_seed"]
 
 #: The named streams, in spawn order (append only).
 #: ``design``: the training design's sampling; ``evaluation``: the search pool's
 #: splits and sensor noise; ``validation``: the pool/validation split, the
-#: validation block's own sensor noise and the bootstrap resamples.
-STREAMS: tuple[str, ...] = ("design", "evaluation", "validation")
+#: validation block's own sensor noise and the bootstrap resamples; ``sampler``: the
+#: outer loop's sampler (a one-process run, and worker 0 of a parallel one);
+#: ``workers``: the parent of the samplers of workers 1, 2, … (one child each).
+STREAMS: tuple[str, ...] = ("design", "evaluation", "validation", "sampler", "workers")
 
 
 def study_seeds(seed: int) -> dict[str, int]:
@@ -34,3 +36,32 @@ def study_seeds(seed: int) -> dict[str, int]:
     """
     children = np.random.SeedSequence(int(seed)).spawn(len(STREAMS))
     return {name: int(child.generate_state(1)[0]) for name, child in zip(STREAMS, children)}
+
+
+def worker_seed(seed: int, serial: int) -> int:
+    """Sampler seed of worker ``serial`` of a study (a 32-bit int).
+
+    Worker 0 takes the ``sampler`` stream, so a one-process run and the first
+    worker of a parallel one propose the same sequence; worker ``k >= 1`` takes
+    child ``k - 1`` of the ``workers`` stream.  ``serial`` counts every worker
+    the study ever had, on any machine, so no two workers share a seed.
+
+    Parameters
+    ----------
+    seed : int
+        The study seed.
+    serial : int
+        The worker's serial number in the study, >= 0.
+
+    Raises
+    ------
+    ValueError
+        A negative serial.
+    """
+    if serial < 0:
+        raise ValueError(f"serial: must be >= 0, got {serial}")
+    if serial == 0:
+        return study_seeds(seed)["sampler"]
+    parent = np.random.SeedSequence(int(seed)).spawn(len(STREAMS))[STREAMS.index("workers")]
+    child = np.random.SeedSequence(parent.entropy, spawn_key=(*parent.spawn_key, serial - 1))
+    return int(child.generate_state(1)[0])

@@ -4,15 +4,18 @@ Kinds of storage (:func:`resolve`)
 
 ``memory``
     Nothing kept; one process only.
-``sqlite``
-    ``sqlite:///path.db``: the default of a one-worker run (``results/<name>/study.db``,
-    unless that folder already holds a ``study.journal``).
-    Not for parallel workers: SQLite serialises writers and answers "database is
-    locked" under load (optuna issues #820, #4994).
 ``journal``
     An optuna journal file (``journal:///abs/path``, ``journal:rel/path`` or a path
-    ending in ``.journal``): the default of ``--workers N > 1``
-    (``results/<name>/study.journal``).  Several processes of one machine.
+    ending in ``.journal``): the default (``results/<name>/study.journal``), for
+    one worker or several processes of one machine.  A run with one worker is
+    the file's only writer (it holds the session lock) and writes it in batches
+    (:class:`BufferedJournal`: one append per finished trial); several workers
+    append log by log.  ``optuna-dashboard results/<name>/study.journal`` reads it.
+``sqlite``
+    ``sqlite:///path.db``: one worker only (and the storage of a study folder that
+    already holds a ``study.db`` from an older run, so that it resumes).  SQLite
+    serialises writers and answers "database is locked" under load (optuna
+    issues #820, #4994), and costs a transaction per storage call.
 ``rdb``
     Any other SQLAlchemy URL (``postgresql+psycopg2://user@host/db``): workers on
     many machines, with heartbeats so that a trial of a worker that died is
@@ -47,6 +50,7 @@ Passwords
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import hashlib
 import os
@@ -58,9 +62,10 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Literal
 
 import optuna
+from optuna.storages.journal import BaseJournalBackend, JournalFileBackend
 from optuna.trial import FrozenTrial, TrialState
 
-from .errors import ConfigError
+from .errors import ConfigError, StorageFault
 
 __all__ = [
     "StorageSpec",
@@ -73,6 +78,10 @@ __all__ = [
     "fail_lost_trials",
     "retried_numbers",
     "dispose",
+    "flush",
+    "discard_pending",
+    "storage_fault",
+    "BufferedJournal",
     "ATTR_WORKER",
     "ATTR_CLAIM",
     "DEFAULT_HEARTBEAT_S",
@@ -226,11 +235,11 @@ def resolve(url: str | None, *, results_dir: Path | str, workers: int = 1) -> St
         raise ConfigError(f"--workers: must be >= 1, got {workers}")
     results_dir = Path(results_dir)
     if url is None or url == "":
-        # The default follows what the folder already holds, so that a study run
-        # with --workers resumes with or without it.
+        # A journal file, unless the folder holds a SQLite study of an older run,
+        # which then resumes where it is.
         journal = (results_dir / "study.journal").resolve()
         db = (results_dir / "study.db").resolve()
-        if journal.exists() or (workers > 1 and not db.exists()):
+        if journal.exists() or not db.exists():
             return StorageSpec("journal", str(journal), str(journal), journal)
         if workers > 1:
             raise ConfigError(
@@ -268,12 +277,121 @@ def resolve(url: str | None, *, results_dir: Path | str, workers: int = 1) -> St
 # ----------------------------------------------------------------------- opening
 
 
-def _sqlite_storage(spec: StorageSpec) -> optuna.storages.BaseStorage:
-    # The runner's SQLite storage (WAL, synchronous=NORMAL): one behaviour for one kind.
-    from .search import make_storage
+def _sqlite_pragmas(storage: optuna.storages.RDBStorage) -> None:
+    """WAL and ``synchronous=NORMAL`` on every connection of a SQLite storage.
 
-    storage, _ = make_storage(spec.url, default_path=spec.path or Path("study.db"))
-    return storage
+    WAL lets optuna-dashboard read the file while a run writes it, and NORMAL
+    drops the fsync of every transaction (WAL stays consistent after a crash).
+    """
+    from sqlalchemy import event
+
+    @event.listens_for(storage.engine, "connect")
+    def _on_connect(dbapi_connection: Any, _record: Any) -> None:  # pragma: no cover - called by SQLAlchemy
+        cursor = dbapi_connection.cursor()
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute("PRAGMA synchronous=NORMAL")
+        cursor.close()
+
+    storage.engine.dispose()  # the connection made while creating tables predates the pragmas
+
+
+class BufferedJournal(BaseJournalBackend):
+    """A journal file written in batches, for a run that is the file's only writer.
+
+    optuna's ``JournalStorage`` appends one log line per storage call (a trial
+    makes some sixty: its creation, every parameter, every attribute, its end)
+    and ``JournalFileBackend`` takes a file lock and calls ``fsync`` for each one.
+    Here appends wait in memory until :meth:`flush`, which writes them in one
+    append (one lock, one ``fsync``); reads are served from memory, because no
+    other process writes the file while the run holds its session lock
+    (:class:`SessionLock`).
+
+    What a kill costs: the logs not yet flushed.  The search engine flushes
+    after every trial it finishes, so a killed run loses at most the trial it
+    was running, which then never reached the file (not even as RUNNING); a
+    rerun runs it again.  A flush cut short (disk full, a kill during the
+    write) leaves a partial last line, which :meth:`__init__` cuts off.
+
+    Parameters
+    ----------
+    path : Path
+        The journal file (created if missing).
+    """
+
+    def __init__(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _cut_partial_line(path)
+        self._inner = JournalFileBackend(str(path))
+        self._logs: list[dict[str, Any]] = list(self._inner.read_logs(0))
+        self._n_written = len(self._logs)
+
+    def read_logs(self, log_number_from: int) -> Iterable[dict[str, Any]]:
+        """Logs from ``log_number_from`` on, written or not (optuna's backend interface)."""
+        return list(self._logs[log_number_from:])
+
+    def append_logs(self, logs: list[dict[str, Any]]) -> None:
+        """Queue ``logs`` for the next :meth:`flush` (optuna's backend interface)."""
+        self._logs.extend(logs)
+
+    @property
+    def pending(self) -> int:
+        """Logs not yet in the file."""
+        return len(self._logs) - self._n_written
+
+    def flush(self) -> None:
+        """Write every queued log in one append; on failure nothing counts as written.
+
+        Raises
+        ------
+        OSError
+            The write failed (disk full, permission); the queued logs stay queued
+            but the run must stop (:func:`storage_fault`).
+        """
+        if not self.pending:
+            return
+        self._inner.append_logs(self._logs[self._n_written:])
+        self._n_written = len(self._logs)
+
+    def discard(self) -> None:
+        """Forget the queued logs (the trial they describe will not be finished here)."""
+        del self._logs[self._n_written:]
+
+
+def _cut_partial_line(path: Path) -> None:
+    """Truncate ``path`` after its last newline (a write cut short by a kill or a full disk).
+
+    optuna's reader skips a last line without newline, but the next append would
+    glue onto it and make a line no reader can parse.
+    """
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        return
+    if size == 0:
+        return
+    with open(path, "rb+") as f:
+        f.seek(max(0, size - 1))
+        if f.read(1) == b"\n":
+            return
+        block = min(size, 1 << 20)
+        f.seek(size - block)
+        tail = f.read(block)
+        keep = size - block + tail.rfind(b"\n") + 1 if b"\n" in tail else 0
+        f.truncate(keep)
+
+
+def flush(storage: optuna.storages.BaseStorage) -> None:
+    """Write what a :class:`BufferedJournal` storage holds back; no-op for any other storage."""
+    backend = getattr(storage, "_backend", None)
+    if isinstance(backend, BufferedJournal):
+        backend.flush()
+
+
+def discard_pending(storage: optuna.storages.BaseStorage) -> None:
+    """Drop what a :class:`BufferedJournal` storage holds back (a trial that will not finish)."""
+    backend = getattr(storage, "_backend", None)
+    if isinstance(backend, BufferedJournal):
+        backend.discard()
 
 
 def open_storage(
@@ -282,6 +400,7 @@ def open_storage(
     heartbeat_interval: int | None = None,
     grace_period: int | None = None,
     max_retry: int | None = 3,
+    exclusive: bool = False,
 ) -> optuna.storages.BaseStorage:
     """An optuna storage for ``spec``; the RDB schema is created once, under the study lock.
 
@@ -296,6 +415,10 @@ def open_storage(
         intervals.
     max_retry : int or None
         How often a stale trial's parameters are retried (None: no limit).
+    exclusive : bool
+        This process is the storage's only writer (one worker holding the
+        session lock): a journal file is then written in batches
+        (:class:`BufferedJournal`).
 
     Raises
     ------
@@ -306,14 +429,20 @@ def open_storage(
     if spec.kind == "memory":
         return optuna.storages.InMemoryStorage()
     if spec.kind == "sqlite":
-        return _sqlite_storage(spec)
+        try:
+            if spec.path is not None:
+                spec.path.parent.mkdir(parents=True, exist_ok=True)
+            storage = optuna.storages.RDBStorage(spec.url)
+        except Exception as exc:
+            raise ConfigError(f"--storage {spec.display}: cannot open ({exc.__class__.__name__}); check the path and its permissions") from None
+        _sqlite_pragmas(storage)
+        return storage
     if spec.kind == "journal":
-        from optuna.storages.journal import JournalFileBackend
-
         assert spec.path is not None
         try:
             spec.path.parent.mkdir(parents=True, exist_ok=True)
-            return optuna.storages.JournalStorage(JournalFileBackend(str(spec.path)))
+            backend: BaseJournalBackend = BufferedJournal(spec.path) if exclusive else JournalFileBackend(str(spec.path))
+            return optuna.storages.JournalStorage(backend)
         except OSError as exc:
             raise ConfigError(f"--storage {spec.display}: cannot open the journal file ({exc.strerror}); check the folder and its permissions") from None
     kwargs: dict[str, Any] = {"engine_kwargs": {"pool_pre_ping": True}}
@@ -339,6 +468,68 @@ def open_storage(
         ) from None
     finally:
         lock.close()
+
+
+#: errno → the cause in words, for :func:`storage_fault`.
+_ERRNO_CAUSE: dict[int, str] = {
+    errno.ENOSPC: "disk full",
+    errno.EDQUOT: "disk quota exceeded",
+    errno.EACCES: "permission denied",
+    errno.EPERM: "permission denied",
+    errno.EROFS: "read-only file system",
+    errno.ENOENT: "file or folder removed",
+    errno.EIO: "I/O error",
+}
+#: Phrases of SQLite and PostgreSQL driver messages → the cause in words.
+_MESSAGE_CAUSE: tuple[tuple[str, str], ...] = (
+    ("database or disk is full", "disk full"),
+    ("disk i/o error", "I/O error"),
+    ("readonly database", "permission denied (read-only database)"),
+    ("unable to open database", "database file gone or not readable"),
+    ("no such table", "database gone (its tables were removed)"),
+    ("could not extend file", "disk full on the database server"),
+    ("no space left", "disk full"),
+    ("permission denied", "permission denied"),
+    ("does not exist", "database gone"),
+    ("server closed the connection", "database server gone"),
+    ("terminating connection", "database server gone"),
+    ("connection refused", "database server gone"),
+    ("could not connect", "database server gone"),
+)
+
+
+def storage_fault(exc: BaseException, spec: StorageSpec) -> StorageFault:
+    """A one-line :class:`~placement.errors.StorageFault` naming the cause of a failed storage call.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What the storage raised (an ``OSError`` from a journal file, a SQLAlchemy
+        error from SQLite or PostgreSQL).
+    spec : StorageSpec
+        The storage, named in the message with its password masked.
+    """
+    if isinstance(exc, StorageFault):
+        return exc
+    cause = None
+    chain: list[BaseException] = []
+    e: BaseException | None = exc
+    while e is not None and len(chain) < 8:
+        chain.append(e)
+        e = e.__cause__ or e.__context__
+    for e in chain:
+        if isinstance(e, OSError) and e.errno in _ERRNO_CAUSE:
+            cause = _ERRNO_CAUSE[e.errno]
+            break
+    if cause is None:
+        text = " ".join(str(e) for e in chain).lower()
+        cause = next((c for phrase, c in _MESSAGE_CAUSE if phrase in text), None)
+    if cause is None:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        cause = f"{exc.__class__.__name__}: {redact(first, spec.url)[:160]}"
+    return StorageFault(
+        f"the study storage {spec.display} failed ({cause}); the trial being written is not finished — free the space or fix the storage and run the same command again to continue"
+    )
 
 
 def dispose(storage: optuna.storages.BaseStorage) -> None:

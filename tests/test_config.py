@@ -12,8 +12,9 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from placement.config import AXIS_SUBSETS, PAPER_BASELINES, StudyConfig, load_config, parse_config
+from placement.config import AXIS_SUBSETS, StudyConfig, load_config, parse_config
 from placement.errors import ConfigError
+from placement.paper import PAPER_BASELINES
 from placement.names import POSITIONS
 from placement.run import main
 
@@ -48,7 +49,7 @@ def test_minimal_study_takes_documented_defaults(tmp_path: Path) -> None:
 
 
 def test_default_baselines_are_the_evaluators_paper_models() -> None:
-    from placement.evaluate import PAPER_MODELS
+    from placement.paper import PAPER_MODELS
 
     ours = {s.key for s in parse_config({"name": "x"}).baseline_sets().values()}
     assert ours == {s.key for s in PAPER_MODELS.values()}

@@ -18,10 +18,9 @@ import pytest
 from placement.data import Signals
 from placement.designs import paper_design
 from placement.errors import ConfigError, DataError, SensitivityWarning
+from placement.metrics import METRIC_NAMES
+from placement.paper import PAPER_MODELS, PAPER_TABLE5_MRE_PCT
 from placement.evaluate import (
-    METRIC_NAMES,
-    PAPER_MODELS,
-    PAPER_TABLE5_MRE_PCT,
     EvaluationResult,
     Evaluator,
     EvaluatorSettings,
@@ -359,7 +358,7 @@ def test_fits_are_shared_between_sets_that_differ_in_unused_channels(signals):
 
 
 def test_feature_kinds_restrict_the_candidates(signals):
-    from placement.evaluate import PAPER_FEATURE_KINDS
+    from placement.paper import PAPER_FEATURE_KINDS
 
     ev = Evaluator(signals, default_catalog(), _none(noise=False, feature_kinds=PAPER_FEATURE_KINDS))
     r = ev.evaluate(M3)

@@ -49,10 +49,10 @@ def test_every_output_file_is_written(tiny_run) -> None:
             assert h.stat().st_size > 0
     for png in out.glob("figures/*.png"):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert (out / "study.db").is_file()
+    assert (out / "study.journal").is_file()
     assert not list(out.glob(".report-*")), "temporary report folder left behind"
     # the terminal shows the front and the dashboard command
-    assert "Pareto front of tiny" in text and f"optuna-dashboard sqlite:///{out.resolve()}/study.db" in text
+    assert "Pareto front of tiny" in text and f"optuna-dashboard {out.resolve()}/study.journal" in text
 
 
 def test_trials_csv_has_every_trial_with_readable_columns(tiny_run) -> None:
@@ -111,7 +111,7 @@ def test_summary_and_sensitivity(tiny_run) -> None:
     md = (out / "summary.md").read_text()
     for heading in ("## Best configuration per budget", "## Where the baselines stand", "## What the next euro buys", "## Runtime", "## Diagnostics"):
         assert heading in md
-    assert f"optuna-dashboard sqlite:///{out.resolve()}/study.db" in md
+    assert f"optuna-dashboard {out.resolve()}/study.journal" in md
     sens = pd.read_csv(out / "sensitivity.csv")
     assert {"position", "sub_area", "response", "input", "S"} <= set(sens.columns)
     assert set(sens["input"]) == {"slip_ratio", "slip_angle_deg"}
@@ -148,7 +148,8 @@ def test_resumed_repeat_of_a_baseline_is_not_marked_as_that_baseline(tmp_path: P
 
     out = tmp_path / "out"
     assert main([str(TINY), "--out", str(out), "--n-trials", "3", "--no-progress", "--quiet"]) == 0
-    study = optuna.load_study(study_name="tiny", storage=f"sqlite:///{out / 'study.db'}")
+    journal = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(out / "study.journal")))
+    study = optuna.load_study(study_name="tiny", storage=journal)
     first = study.trials[0]
     assert first.user_attrs["enqueued_as"] == "paper_model_1"
     # The same parameters again, as a sampler repeat would propose them (queued after the

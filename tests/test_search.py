@@ -19,6 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from placement import search
+from placement.storage import mask_url, resolve
 from placement.config import parse_config
 from placement.errors import ConfigError
 from placement.report.tables import non_dominated, pareto_frame, trials_frame
@@ -137,12 +138,11 @@ def run(config, *, storage=None, fresh=False, scorer=None, baselines=None, spars
     space = search.SearchSpace.from_config(config.space)
     scorer = scorer or Scorer()
     objective = search.Objective(scorer, space, CATALOG, metric_names=config.metric_names(), budget=config.search.budget, max_mre=config.search.max_mre)
-    storage = storage or optuna.storages.InMemoryStorage()
+    spec = resolve(storage or "memory", results_dir=".")
     out = search.run_search(
         config,
         objective,
-        storage,
-        storage_url="test",
+        spec=spec,
         baselines=config.baseline_sets() if baselines is None else baselines,
         sparse=sparse,
         fresh=fresh,
@@ -254,10 +254,10 @@ def test_undefined_error_is_a_failed_trial_with_its_attributes() -> None:
 def test_resume_runs_only_the_missing_trials_and_primes_the_cache(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 's.db'}"
     config = small_config(n_trials=8)
-    storage, _ = search.make_storage(url, default_path=tmp_path / "unused.db")
+    storage = url
     out1, scorer1 = run(config, storage=storage)
     first = [(t.number, t.user_attrs["config_key"], t.values) for t in out1.study.trials]
-    storage2, _ = search.make_storage(url, default_path=tmp_path / "unused.db")
+    storage2 = url
     out2, scorer2 = run(config.with_overrides(n_trials=14), storage=storage2)
     assert (out2.created, out2.n_before, out2.n_run) == (False, 8, 6)
     trials = out2.study.trials
@@ -267,7 +267,7 @@ def test_resume_runs_only_the_missing_trials_and_primes_the_cache(tmp_path: Path
     assert not set(scorer1.calls) & set(scorer2.calls)
     assert sum(1 for t in trials if "enqueued_as" in t.user_attrs) == 3
     # a third run with the same count does nothing
-    storage3, _ = search.make_storage(url, default_path=tmp_path / "unused.db")
+    storage3 = url
     out3, scorer3 = run(config.with_overrides(n_trials=14), storage=storage3)
     assert out3.n_run == 0 and not scorer3.calls and len(out3.study.trials) == 14
 
@@ -275,11 +275,11 @@ def test_resume_runs_only_the_missing_trials_and_primes_the_cache(tmp_path: Path
 def test_resume_refuses_a_different_study_and_fresh_starts_over(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 's.db'}"
     config = small_config(n_trials=4)
-    run(config, storage=search.make_storage(url, default_path=tmp_path / "x")[0])
+    run(config, storage=url)
     other = parse_config({**config.model_dump(), "seed": 5}, check_data=False)
     with pytest.raises(ConfigError, match="rerun with --fresh"):
-        run(other, storage=search.make_storage(url, default_path=tmp_path / "x")[0])
-    out, _ = run(other, storage=search.make_storage(url, default_path=tmp_path / "x")[0], fresh=True)
+        run(other, storage=url)
+    out, _ = run(other, storage=url, fresh=True)
     assert out.created and len(out.study.trials) == 4
 
 
@@ -328,7 +328,7 @@ def test_sparse_layouts_follow_the_indices() -> None:
     assert keys[3] == "sidewall_l:displacement:3x1|sidewall_r:accelerometer:1x1"
 
 
-def test_display_url_masks_passwords() -> None:
-    shown = search.display_url("postgresql+psycopg2://user:secret@db.example:5432/studies")
+def test_mask_url_masks_passwords() -> None:
+    shown = mask_url("postgresql+psycopg2://user:secret@db.example:5432/studies")
     assert "secret" not in shown and "user" in shown and "db.example" in shown
-    assert search.display_url("sqlite:////tmp/a.db") == "sqlite:////tmp/a.db"
+    assert mask_url("sqlite:////tmp/a.db") == "sqlite:////tmp/a.db"

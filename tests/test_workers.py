@@ -33,8 +33,9 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from placement import search as psearch
 from placement import storage as pst
-from placement import workers as pw
+from placement.seeds import study_seeds, worker_seed
 from placement.errors import ConfigError
 from placement.run import main
 
@@ -65,7 +66,7 @@ def run_cli(*args: str) -> tuple[int, str]:
 
 
 def cli_process(*args: str, delay: float = 0.0) -> subprocess.Popen:
-    env = {**os.environ, pw.TRIAL_DELAY_ENV: str(delay), "PYTHONPATH": str(ROOT)}
+    env = {**os.environ, psearch.TRIAL_DELAY_ENV: str(delay), "PYTHONPATH": str(ROOT)}
     return subprocess.Popen(
         [sys.executable, "-m", "placement.run", *args, "--no-progress", "--quiet"],
         cwd=ROOT,
@@ -208,13 +209,14 @@ def _load(url: str, name: str) -> optuna.Study:
 
 
 def test_worker_seeds_are_distinct_and_worker_zero_is_the_runners() -> None:
-    seeds = [pw.worker_seed(7, k) for k in range(64)]
+    seeds = [worker_seed(7, k) for k in range(64)]
     assert len(set(seeds)) == 64
-    assert seeds[0] == int(np.random.SeedSequence(7).generate_state(1)[0])  # run_search's seed
-    assert seeds[3] == int(np.random.SeedSequence(7).spawn(3)[2].generate_state(1)[0])
-    assert pw.worker_seed(8, 1) != pw.worker_seed(7, 1)
+    assert seeds[0] == study_seeds(7)["sampler"]  # a one-process run's sampler seed
+    workers_stream = np.random.SeedSequence(7).spawn(5)[4]  # the ``workers`` stream of placement.seeds
+    assert seeds[3] == int(workers_stream.spawn(3)[2].generate_state(1)[0])
+    assert worker_seed(8, 1) != worker_seed(7, 1)
     with pytest.raises(ValueError):
-        pw.worker_seed(7, -1)
+        worker_seed(7, -1)
 
 
 _PASSWORDS = st.text(alphabet=st.characters(codec="ascii", categories=("L", "N", "P", "S")), min_size=1, max_size=20).map(lambda s: "pw-" + s)
@@ -240,7 +242,7 @@ def test_mask_url_keeps_urls_without_password_and_masks_query_passwords() -> Non
 
 
 def test_resolve_defaults_and_refusals(tmp_path: Path) -> None:
-    assert pst.resolve(None, results_dir=tmp_path).kind == "sqlite"
+    assert pst.resolve(None, results_dir=tmp_path).kind == "journal"
     j = pst.resolve(None, results_dir=tmp_path, workers=2)
     assert (j.kind, j.path) == ("journal", (tmp_path / "study.journal").resolve())
     assert pst.resolve("journal:///x/s.journal", results_dir=tmp_path).path == Path("/x/s.journal")
@@ -289,7 +291,7 @@ def test_counted_trials_excludes_retried_failures() -> None:
     study.add_trial(mk(state=optuna.trial.TrialState.FAIL, params={"x": 2}, distributions=dist, user_attrs={"config_key": "b"}))  # lost, retried
     study.add_trial(mk(state=optuna.trial.TrialState.FAIL, params={"x": 3}, distributions=dist))  # lost before any attribute
     study.add_trial(mk(state=optuna.trial.TrialState.WAITING, params={"x": 2}, distributions=dist, system_attrs={"failed_trial": 2, "retry_history": [2]}))
-    assert [t.number for t in pw.counted_trials(study.trials)] == [0, 1]
+    assert [t.number for t in psearch.counted_trials(study.trials)] == [0, 1]
 
 
 # ------------------------------------------------------------- journal, N = 2
@@ -368,7 +370,7 @@ def test_independent_runs_racing_on_an_empty_database(tmp_path: Path, pg_url: st
     logs = [p.communicate(timeout=180)[0] for p in procs]
     assert [p.returncode for p in procs] == [0, 0], logs
     study = _load(pg_url, "race")
-    counted = pw.counted_trials(study.trials)
+    counted = psearch.counted_trials(study.trials)
     assert len(counted) == 12
     enq = [t.user_attrs["enqueued_as"] for t in study.trials if "enqueued_as" in t.user_attrs]
     assert len(enq) == len(set(enq)) > 0  # the baselines were enqueued once, not per machine
@@ -449,9 +451,9 @@ def test_a_dead_machines_trial_is_failed_by_heartbeat_and_retried(tmp_path: Path
 def test_single_worker_on_sqlite_killed_and_rerun(tmp_path: Path) -> None:
     out = tmp_path / "out"
     path = study_file(tmp_path, "rerun")
-    proc = cli_process(str(path), "--out", str(out), delay=0.3)
+    db = tmp_path / "study.db"
+    proc = cli_process(str(path), "--out", str(out), "--storage", f"sqlite:///{db}", delay=0.3)
     try:
-        db = out / "study.db"
         _pid, complete_before = _wait_for_running(f"sqlite:///{db}", "rerun", exclude_pid=-1)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
@@ -461,7 +463,7 @@ def test_single_worker_on_sqlite_killed_and_rerun(tmp_path: Path) -> None:
     study = _load(f"sqlite:///{db}", "rerun")
     n_stuck = sum(t.state == optuna.trial.TrialState.RUNNING for t in study.trials)  # what the kill leaves
     assert n_stuck <= 1  # 0 only if the kill fell in the few ms between two trials
-    status, text = run_cli(str(path), "--out", str(out))
+    status, text = run_cli(str(path), "--out", str(out), "--storage", f"sqlite:///{db}")
     assert status == 0, text
     trials = check_study_outcome(out, N_TRIALS)
     assert complete_before <= set(trials.loc[trials["state"] == "COMPLETE", "number"])

@@ -36,6 +36,9 @@ _EXPORTS: dict[str, str] = {
     "pareto_figure": "figures",
     "place_labels": "figures",
     "summary_markdown": "summary",
+    # writer.py: every report file of a study in one call
+    "write_reports": "writer",
+    "ReportInput": "writer",
     "front_text": "summary",
 }
 
