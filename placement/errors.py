@@ -44,6 +44,8 @@ class StorageFault(OSError):
     def __init__(self, message: str) -> None:
         super().__init__(message)
         self.strerror = message
+        #: Whether the cause was recognised (disk full, permission, database gone).
+        self.known = True
 
 
 class PlacementWarning(UserWarning):

@@ -434,6 +434,9 @@ def open_storage(
                 spec.path.parent.mkdir(parents=True, exist_ok=True)
             storage = optuna.storages.RDBStorage(spec.url)
         except Exception as exc:
+            fault = storage_fault(exc, spec)
+            if fault.known:
+                raise fault from None  # a full disk is the machine's fault, not the URL's
             raise ConfigError(f"--storage {spec.display}: cannot open ({exc.__class__.__name__}); check the path and its permissions") from None
         _sqlite_pragmas(storage)
         return storage
@@ -511,6 +514,7 @@ def storage_fault(exc: BaseException, spec: StorageSpec) -> StorageFault:
     """
     if isinstance(exc, StorageFault):
         return exc
+    known = True
     cause = None
     chain: list[BaseException] = []
     e: BaseException | None = exc
@@ -525,11 +529,14 @@ def storage_fault(exc: BaseException, spec: StorageSpec) -> StorageFault:
         text = " ".join(str(e) for e in chain).lower()
         cause = next((c for phrase, c in _MESSAGE_CAUSE if phrase in text), None)
     if cause is None:
+        known = False
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         cause = f"{exc.__class__.__name__}: {redact(first, spec.url)[:160]}"
-    return StorageFault(
+    fault = StorageFault(
         f"the study storage {spec.display} failed ({cause}); the trial being written is not finished — free the space or fix the storage and run the same command again to continue"
     )
+    fault.known = known
+    return fault
 
 
 def dispose(storage: optuna.storages.BaseStorage) -> None:

@@ -33,7 +33,7 @@ def test_gp_sampler_runs_a_study_past_its_random_start(tmp_path: Path) -> None:
     assert status == 0, text.getvalue()
     trials = pd.read_csv(out / "trials.csv")
     assert len(trials) == 13 and trials["number"].is_unique
-    stored = optuna.load_study(study_name=study["name"], storage=f"sqlite:///{out / 'study.db'}")
+    stored = optuna.load_study(study_name=study["name"], storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(out / "study.journal"))))
     # GPSampler starts with 10 independent trials; the baselines and sparse layouts
     # are enqueued first, so at least the last trial is a GP proposal.
     assert len(stored.trials) == 13

@@ -507,7 +507,10 @@ def _steps_section(front: pd.DataFrame, error: str) -> list[str]:
 def _diagnostics(trials: pd.DataFrame, front: pd.DataFrame, facts: Mapping[str, Any]) -> list[str]:
     """Every count the run produced, said in words with whether it matters."""
     n = len(trials)
-    failed = int((trials["state"] == "FAIL").sum()) if "state" in trials.columns else 0
+    reason = trials["reason"].fillna("").astype(str) if "reason" in trials.columns else pd.Series("", index=trials.index)
+    is_lost = reason.str.startswith("lost")
+    n_lost = int(is_lost.sum())
+    failed = int(((trials["state"] == "FAIL") & ~is_lost).sum()) if "state" in trials.columns else 0
     dup = int(trials["duplicate_of"].notna().sum()) if "duplicate_of" in trials.columns else 0
     unique = trials[trials["duplicate_of"].isna() & (trials["config_key"].astype(str) != "")] if "duplicate_of" in trials.columns else trials
     n_sets = len(unique)
@@ -533,6 +536,12 @@ def _diagnostics(trials: pd.DataFrame, front: pd.DataFrame, facts: Mapping[str, 
         f"{_count(dup)} repeated a set already evaluated and were answered from the cache; {_count(n_sets)} distinct sets evaluated.",
         f"- **Undefined errors**: {_n(failed, 'trial')} had no usable feature for a target (or no sensor) and count as failed; "
         "the search learns to avoid them. Harmless unless most trials fail.",
+        *(
+            [f"- **Lost trials**: {_n(n_lost, 'trial')} stopped unfinished (a worker killed, the run interrupted, a storage fault); "
+             "each was failed and its parameters run again, so they use no budget and no set is missing."]
+            if n_lost
+            else []
+        ),
         f"- **Constraints**: {_n(infeasible, 'completed trial')} broke a constraint"
         + (f" (budget {_eur(budget)})" if budget else "")
         + "; they are drawn as crosses in pareto.png and never on the front.",

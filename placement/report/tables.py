@@ -232,7 +232,15 @@ def trials_frame(trials: Iterable[Any], *, targets: Sequence[str]) -> pd.DataFra
     empty), ``enqueued_as`` (baseline / sparse-layout name), ``duration_s``.
     Trials that never evaluated a configuration (interrupted, still running)
     keep their row with empty metrics; enqueued trials not yet run are left out.
+    A *lost* trial (its worker died, the run was interrupted or its storage
+    failed during it; its parameters were enqueued again) is FAIL with an empty
+    ``config_key`` and ``reason`` ``lost: …``, whatever it had written before,
+    so that it counts neither as an evaluation nor as an undefined error.
     """
+    from ..storage import retried_numbers
+
+    trials = list(trials)
+    lost = retried_numbers(trials)
     rows = []
     for t in sorted(trials, key=lambda t: t.number):
         if t.state.name == "WAITING":  # enqueued but not run yet (the budget ran out first)
@@ -245,6 +253,9 @@ def trials_frame(trials: Iterable[Any], *, targets: Sequence[str]) -> pd.DataFra
         row["duration_s"] = t.duration.total_seconds() if t.duration is not None else float("nan")
         if row["state"] != "COMPLETE":
             row["feasible"] = False
+        if t.number in lost and row["state"] == "FAIL":
+            row["config_key"] = ""
+            row["reason"] = "lost: its worker stopped during the trial; the parameters were retried"
         rows.append(row)
     frame = pd.DataFrame(rows)
     if frame.empty:

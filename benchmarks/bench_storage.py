@@ -1,0 +1,93 @@
+"""Search wall time of a study on each storage against the same study in memory.
+
+    python benchmarks/bench_storage.py [--study studies/default.yaml] [--trials N] [--kinds memory,journal,sqlite]
+
+Runs the study's search through ``placement.pipeline.run_study`` (the command
+line's path: the same engine, the same trials) once per storage kind, fresh,
+in this order, with figures off, and prints per kind: the search's wall time,
+its ratio to the in-memory run, and where the time goes:
+
+``evaluation``
+    The inner loop (sum of the evaluator's own ``timings.total`` over the
+    evaluated trials: k-fold pool score and the validation fit).
+``engine + sampler``
+    The rest of the in-memory run: the sampler's proposals, the cache, optuna's
+    bookkeeping.
+``storage``
+    Wall time beyond the in-memory run of the same trials.
+
+Every kind runs the same seed, so the same trials: the counts printed must
+agree.  The machine may be shared: run it twice and read the lower figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def run(study: Path, out: Path, storage: str, n_trials: int | None) -> dict[str, float]:
+    """One fresh study on ``storage``: seconds of the search, evaluation seconds, counts."""
+    from placement.config import load_config
+    from placement.pipeline import run_study
+
+    config = load_config(study).with_overrides(out=str(out), storage=storage, n_trials=n_trials)
+    config = config.model_copy(update={"report": config.report.model_copy(update={"figures": False, "signals": False})})
+    with contextlib.redirect_stderr(io.StringIO()):
+        result = run_study(config, progress=False, fresh=True)
+    trials = result.trials
+    evaluated = trials[trials["duplicate_of"].isna() & (trials["config_key"].astype(str) != "")]
+    eval_s = float(evaluated["eval_time_s"].fillna(0).sum()) if "eval_time_s" in evaluated.columns else float("nan")
+    return {
+        "search_s": result.timings["search"],
+        "eval_s": eval_s,
+        "n_trials": float(len(trials)),
+        "n_evaluated": float(len(evaluated)),
+        "mre_sum": float(trials["mre"].fillna(0).sum()),
+    }
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--study", type=Path, default=ROOT / "studies" / "default.yaml")
+    ap.add_argument("--trials", type=int, default=None, help="override search.n_trials")
+    ap.add_argument("--kinds", default="memory,journal,sqlite")
+    args = ap.parse_args()
+    warnings.simplefilter("ignore")
+    import os
+
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    print(f"study {args.study.name}, cores {os.cpu_count()}, load average {os.getloadavg()[0]:.1f}")
+    rows: dict[str, dict[str, float]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for kind in args.kinds.split(","):
+            out = Path(tmp) / kind
+            storage = {"memory": "memory", "journal": f"journal:///{out}/study.journal", "sqlite": f"sqlite:///{out}/study.db"}[kind]
+            t0 = time.perf_counter()
+            rows[kind] = run(args.study, out, storage, args.trials)
+            rows[kind]["wall_s"] = time.perf_counter() - t0
+    mem = rows.get("memory")
+    print(f"{'storage':<9}{'trials':>7}{'evals':>7}{'search s':>10}{'÷ memory':>10}{'evaluation s':>14}{'engine+sampler s':>18}{'storage s':>11}")
+    for kind, r in rows.items():
+        ratio = r["search_s"] / mem["search_s"] if mem else float("nan")
+        engine = (mem["search_s"] - mem["eval_s"]) if mem else float("nan")
+        store = (r["search_s"] - mem["search_s"]) if mem else float("nan")
+        print(f"{kind:<9}{r['n_trials']:>7.0f}{r['n_evaluated']:>7.0f}{r['search_s']:>10.1f}{ratio:>9.2f}x{r['eval_s']:>14.1f}{engine:>18.1f}{store:>11.1f}")
+    if mem and any(r["mre_sum"] != mem["mre_sum"] or r["n_evaluated"] != mem["n_evaluated"] for r in rows.values()):
+        print("note: the storages did not run the same trials (the seed should make them identical)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
