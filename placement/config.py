@@ -464,17 +464,35 @@ class StudyConfig(_Model):
         return ["cost"] + [f"mre_{f}" for f in self.targets]
 
     def with_overrides(self, *, n_trials: int | None = None, seed: int | None = None, out: str | None = None, storage: str | None = None) -> "StudyConfig":
-        """A copy with command-line overrides applied (None leaves a value as it is)."""
-        search = self.search.model_copy(update={k: v for k, v in (("n_trials", n_trials), ("storage", storage)) if v is not None})
-        report = self.report.model_copy(update={"out": out} if out is not None else {})
-        update: dict[str, Any] = {"search": search, "report": report}
-        if seed is not None:
-            update["seed"] = seed
-        new = self.model_copy(update=update)
-        if n_trials is not None and n_trials < 1:
-            raise ConfigError(f"--n-trials: must be >= 1, got {n_trials}")
-        if seed is not None and seed < 0:
-            raise ConfigError(f"--seed: must be >= 0, got {seed}")
+        """A copy with command-line overrides applied (None leaves a value as it is).
+
+        The copy is validated by the same pydantic models as the study file
+        (``model_validate``), so an override obeys every rule a key of the file
+        does; an error names the command-line option.
+
+        Raises
+        ------
+        ConfigError
+            An override the study file would not accept either (``--n-trials 0``).
+        """
+        raw = self.model_dump(mode="python", round_trip=True)
+        flags = {("search", "n_trials"): "--n-trials", ("seed",): "--seed", ("report", "out"): "--out", ("search", "storage"): "--storage"}
+        for path, value in ((("search", "n_trials"), n_trials), (("seed",), seed), (("report", "out"), out), (("search", "storage"), storage)):
+            if value is None:
+                continue
+            node = raw
+            for k in path[:-1]:
+                node = node[k]
+            node[path[-1]] = value
+        try:
+            new = type(self).model_validate(raw)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            line = _describe_error(err)
+            flag = flags.get(tuple(str(p) for p in err["loc"][:2])) or flags.get(tuple(str(p) for p in err["loc"][:1]))
+            if flag is not None:
+                line = flag + ":" + line.split(":", 1)[1]
+            raise ConfigError(line) from None
         if out:
             check_out_path(out, "--out")
         return new

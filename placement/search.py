@@ -25,13 +25,17 @@ Undefined errors
     a made-up penalty value, and the reports list it as ``state = FAIL``,
     ``feasible = False``.
 
-Storage
-    By default a SQLite file in the study's results folder, opened in WAL mode with
-    ``synchronous=NORMAL`` (≈ 2.4× fewer milliseconds per trial than SQLite's
-    defaults, and readable by ``optuna-dashboard sqlite:///…`` while it is
-    written); any SQLAlchemy URL, or ``memory`` for a throw-away study.  The
-    objective is a top-level, picklable class and its cache can be rebuilt from
-    any storage's trials (:meth:`Objective.prime`), so later parallel workers can
+The engine
+    :func:`work` is the one trial loop (ask under the study lock against the
+    budget, propose, answer from the cache or evaluate, write, tell), run in
+    this process for one worker and in every worker process for several
+    (``placement.workers``); :func:`run_search` is the session around it
+    (create or resume, enqueue, recover lost trials, count).  Where the study
+    lives and how it is opened is ``placement.storage``'s business; the engine
+    only asks it to flush after each trial (a batched journal) and turns a
+    failed storage call into a one-line :class:`~placement.errors.StorageFault`.
+    The objective is a top-level, picklable class and its cache can be rebuilt
+    from any storage's trials (:meth:`Objective.prime`), so parallel workers
     share it.
 """
 

@@ -235,3 +235,46 @@ def test_screenshot_of_the_study_page_shows_the_pareto_front(dashboard, finished
     # The app bar (material blue) proves the page rendered rather than an error page.
     bar = img[5:55, 200:1300].reshape(-1, 3).mean(axis=0)
     assert bar[2] > 0.8 and bar[0] < 0.3, bar
+
+
+@pytest.mark.services
+def test_the_default_journal_storage_opens_in_the_dashboard(tmp_path: Path) -> None:
+    """The default storage (a journal file written once per trial) is what the dashboard reads."""
+    _require(DASHBOARD, "optuna-dashboard")
+    out = tmp_path / "journal_out"
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
+        status = main([str(_study(tmp_path, "dash_journal", budget=BUDGET)), "--out", str(out), "--no-progress", "--quiet"])
+    assert status == 0, buf.getvalue()
+    journal = out / "study.journal"
+    assert journal.is_file() and f"dashboard: optuna-dashboard {journal.resolve()}" in buf.getvalue()
+    port = _free_port()
+    with open(tmp_path / "dashboard.log", "wb") as log:
+        proc = subprocess.Popen([DASHBOARD, str(journal), "--host", "127.0.0.1", "--port", str(port)], stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        try:
+            base = f"http://127.0.0.1:{port}"
+            deadline = time.monotonic() + 60
+            while True:
+                try:
+                    ids = _study_ids(base)
+                    break
+                except OSError:
+                    if proc.poll() is not None or time.monotonic() > deadline:
+                        raise AssertionError((tmp_path / "dashboard.log").read_text()) from None
+                    time.sleep(0.2)
+            detail = _get(f"{base}/api/studies/{ids['dash_journal']}?after=0")
+            assert detail["objective_names"] == ["cost", "mre"]
+            trials = pd.read_csv(out / "trials.csv")
+            assert len(detail["trials"]) == len(trials)
+            # the old constraint list reaches the dashboard: infeasible trials have a positive value
+            complete = [t for t in detail["trials"] if t["state"] == "Complete"]
+            over = [t for t in complete if _attrs(t).get("feasible") == "False"]
+            assert over and all(len(t["constraints"]) == 1 and t["constraints"][0] > 0 for t in over)
+        finally:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGTERM)
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
