@@ -1,5 +1,12 @@
 """Subcommands of the ``placement`` script that are not a study run.
 
+``placement design study.yaml [-o DIR]`` (also ``python -m placement.run
+study.yaml --design-only``) writes the runs the study needs from your own FE
+model or rig: ``mdrm_runs.csv`` (the Gauss-node runs of ``sensitivity.inputs``),
+``training_runs.csv`` (the training design) and the templates of the two tables
+the import reads (:mod:`placement.runs`).  Default folder: ``runs/`` inside the
+study's results folder.
+
 ``placement import signals.csv conditions.csv -o my_tire.npz`` (also
 ``python -m placement.cli import ...``) reads FE or rig exports in the long
 format (docs/data-format.md), checks structure, units and sign conventions, and
@@ -24,7 +31,7 @@ from .errors import PlacementError, PlacementWarning
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 
 #: First arguments of the ``placement`` script that this module handles.
-SUBCOMMANDS: tuple[str, ...] = ("import",)
+SUBCOMMANDS: tuple[str, ...] = ("import", "design")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -43,7 +50,42 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("--no-checks", action="store_true", help="skip the unit and convention checks (the structure is always checked)")
     imp.add_argument("--no-progress", action="store_true", help="no progress bar")
     imp.add_argument("--debug", action="store_true", help="tracebacks for errors")
+    des = sub.add_parser(
+        "design",
+        help="write the FE or rig runs a study needs (MDRM nodes, training design) and the import templates",
+        description="Write mdrm_runs.csv, training_runs.csv and the long-format templates for a study file.",
+        epilog="Then: run them, export in the long format, `placement import`, and point the study at the datasets.",
+    )
+    des.add_argument("study", help="the study file (YAML)")
+    des.add_argument("-o", "--output", default=None, metavar="DIR", help="folder to write (default: <results folder>/runs)")
+    des.add_argument("--debug", action="store_true", help="tracebacks for errors")
     return p
+
+
+def run_design(study: str, output: str | None = None) -> int:
+    """Write the run tables of ``study`` (see :mod:`placement.runs`); prints what was written."""
+    from pathlib import Path
+
+    from .config import load_config
+    from .outputs import check_out_path, prepare_results_dir
+    from .runs import write_run_tables
+
+    # The study's own data and runs are not needed to list the runs to make.
+    config = load_config(study, check_data=False)
+    if output is None:
+        prepare_results_dir(config.results_dir())
+        folder = config.results_dir() / "runs"
+    else:
+        check_out_path(output, "--output")
+        folder = Path(output)
+    try:
+        paths = write_run_tables(config, folder)
+    except OSError as exc:
+        raise _WriteError(f"{folder}: cannot write the run tables ({exc.strerror or exc})") from None
+    mdrm = sum(1 for _ in open(paths[0], encoding="utf-8")) - 1
+    train = sum(1 for _ in open(paths[1], encoding="utf-8")) - 1
+    print(f"wrote {folder}: {mdrm} MDRM runs (mdrm_runs.csv), {train} training runs (training_runs.csv), import templates")
+    return 0
 
 
 def _first_line(exc: BaseException) -> str:
@@ -81,6 +123,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run a subcommand; returns the exit status (see the module docstring)."""
     args = build_parser().parse_args(list(argv) if argv is not None else None)
     try:
+        if args.command == "design":
+            return run_design(args.study, args.output)
         return _run_import(args)
     except PlacementError as exc:
         if args.debug:

@@ -206,8 +206,17 @@ def _paper_inputs() -> dict[str, Any]:
 
 
 class SensitivityConfig(_Model):
-    """MDRM sensitivity inputs and the feature-selection rule of the inner loop."""
+    """MDRM sensitivity inputs and the feature-selection rule of the inner loop.
 
+    ``source`` says whose tire the MDRM runs are of: ``model`` simulates the
+    Gauss-node runs with the embedded model, ``dataset`` reads the user's own FE or
+    rig runs of the same nodes from ``path`` (a dataset ``.npz``; ``placement
+    design`` writes the list of runs to make).  A study on a dataset must say which
+    (no silent substitution of the embedded tire's indices for the user's).
+    """
+
+    source: Literal["model", "dataset"] | None = None
+    path: str | None = None
     inputs: dict[str, InputSpec] = Field(default_factory=_paper_inputs)
     n_nodes: int = Field(5, ge=2)
     statistic: Literal["mean", "peak", "rms"] = "mean"
@@ -670,6 +679,7 @@ def _check_semantics(config: StudyConfig) -> None:
                 raise ConfigError(f"{where}.{p.position}.count: {p.count} exceeds space.max_count {space.count_limit(p.position)} there; raise max_count")
     _check_estimator(config.estimator)
     _check_data(config)
+    _check_sensitivity_runs(config)
 
 
 def _check_estimator(params: Mapping[str, Any]) -> None:
@@ -720,8 +730,11 @@ def _check_data(config: StudyConfig) -> None:
         lacking = [f for f in config.targets if not signals.forces[f].notna().all()]
         if lacking:
             raise ConfigError(f"targets: the dataset has no values for {lacking[0]}; remove it from targets")
-        if config.sensitivity.selection == "mdrm":
-            pass  # indices then come from the embedded model's MDRM design (docs/study-file.md)
+        if config.sensitivity.source is None and (config.sensitivity.selection == "mdrm" or config.report.figures):
+            raise ConfigError(
+                "sensitivity.source: a dataset study must say whose MDRM runs to use: source: dataset with path: "
+                "your runs of the nodes `placement design` lists, or source: model for the embedded tire's indices"
+            )
     else:
         if data.path is not None:
             raise ConfigError("data.path: only used when data.source is 'dataset', got a path with source 'model'; set source: dataset or remove path")
@@ -734,6 +747,25 @@ def _check_data(config: StudyConfig) -> None:
             # the study file's key is data.design.<option>.
             message = re.sub(r"^(?:paper_design|extended_design|design\.\w+|design)(?=[.:])", "design", str(exc))
             raise ConfigError(_clip(f"data.{message}")) from None
+
+
+def _check_sensitivity_runs(config: StudyConfig) -> None:
+    """The user's MDRM runs: a readable dataset holding every design node."""
+    sens = config.sensitivity
+    if sens.source != "dataset":
+        if sens.path is not None:
+            raise ConfigError("sensitivity.path: only used with sensitivity.source: dataset; set the source or remove the path")
+        return
+    if not sens.path:
+        raise ConfigError("sensitivity.path: required with source: dataset; give the .npz of your runs of the nodes in mdrm_runs.csv (placement design)")
+    from .data import load_dataset
+    from .sensitivity import design, match_design_runs
+
+    try:
+        runs = load_dataset(sens.path)
+        match_design_runs(runs, design(config.distributions(), n_nodes=sens.n_nodes), source=sens.path)
+    except DataError as exc:
+        raise ConfigError(_clip(f"sensitivity.path: {exc}")) from None
 
 
 def _size_of(raw: Mapping[str, Any], *keys: str) -> Any:
@@ -840,10 +872,11 @@ def parse_config(raw: Any, *, base_dir: str | Path | None = None, check_data: bo
     raw = dict(raw)
     _check_sizes(raw)
     _walk_unknown(raw, StudyConfig, "")
-    data = raw.get("data")
-    if base_dir is not None and isinstance(data, Mapping) and isinstance(data.get("path"), str):
-        path = Path(data["path"]).expanduser()
-        raw["data"] = {**data, "path": str(path if path.is_absolute() else (Path(base_dir) / path).resolve())}
+    for section in ("data", "sensitivity"):
+        block = raw.get(section)
+        if base_dir is not None and isinstance(block, Mapping) and isinstance(block.get("path"), str):
+            path = Path(block["path"]).expanduser()
+            raw[section] = {**block, "path": str(path if path.is_absolute() else (Path(base_dir) / path).resolve())}
     try:
         config = StudyConfig.model_validate(raw)
     except ValidationError as exc:

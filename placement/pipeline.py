@@ -10,7 +10,6 @@ trial by trial, is the exception by design: it is what a resumed run continues).
 
 from __future__ import annotations
 
-import inspect
 import os
 import shutil
 import tempfile
@@ -97,18 +96,52 @@ def load_data(config: StudyConfig) -> tuple[Any, str]:
 
         signals = load_dataset(config.data.path)  # type: ignore[arg-type]
         return signals, f"dataset {Path(str(config.data.path)).name}, {len(signals)} conditions"
-    from .designs import DESIGNS, make_design
-    from .seeds import study_seeds
+    from .runs import study_design
 
-    options = dict(config.data.design.options)
-    # A sampled design (one whose own default seed is a number) draws from the
-    # study's design stream unless the study file fixes its seed.
-    default_seed = inspect.signature(DESIGNS[config.data.design.name]).parameters.get("seed")
-    if default_seed is not None and isinstance(default_seed.default, int) and "seed" not in options:
-        options["seed"] = study_seeds(config.seed)["design"]
-    conditions = make_design(config.data.design.name, **options)
+    conditions = study_design(config)
     signals = _model().simulate(conditions, n_samples=config.data.n_samples)
     return signals, f"embedded tire model, design '{config.data.design.name}' with {len(signals)} conditions"
+
+
+def sensitivity_runs(config: StudyConfig) -> tuple[Any, str]:
+    """The MDRM design runs, in the design's order, and whose tire they are (one line).
+
+    ``sensitivity.source: dataset`` reads the user's own runs of the Gauss nodes
+    (``placement design`` lists them) and matches them to the nodes; otherwise the
+    embedded model simulates them.
+    """
+    from .sensitivity import design, match_design_runs, simulate_design
+
+    d = design(config.distributions(), n_nodes=config.sensitivity.n_nodes)
+    if config.sensitivity.source == "dataset":
+        from .data import load_dataset
+
+        path = str(config.sensitivity.path)
+        runs = match_design_runs(load_dataset(path), d, source=Path(path).name)
+        return runs, f"MDRM runs from your dataset {Path(path).name} ({d.n_runs} runs)"
+    runs = simulate_design(d, _model(), n_samples=config.data.n_samples)
+    return runs, f"MDRM runs of the embedded tire model ({d.n_runs} runs)"
+
+
+def _map_geometry(runs: Any) -> Any:
+    """The runs with the geometry the 21-area map needs.
+
+    The map reproduces the paper's Figures 7-8 on the analyst's own FE geometry, so
+    it reads the true contact length where the runs carry it; runs without one
+    (most exports) are cut at the rated contact length and nominal liner radius.
+    """
+    import dataclasses
+
+    from .names import NOMINAL_LINER_RADIUS_M, RATED_CONTACT_HALF_LENGTH_M
+
+    derived = runs.derived.copy()
+    a = derived["contact_half_length_m"].to_numpy(dtype=float)
+    r = derived["liner_radius_m"].to_numpy(dtype=float)
+    if np.isfinite(a).all() and np.isfinite(r).all():
+        return runs
+    derived["contact_half_length_m"] = np.where(np.isfinite(a), a, RATED_CONTACT_HALF_LENGTH_M)
+    derived["liner_radius_m"] = np.where(np.isfinite(r), r, NOMINAL_LINER_RADIUS_M)
+    return dataclasses.replace(runs, derived=derived)
 
 
 def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | None) -> Any:
@@ -249,22 +282,24 @@ def run_study(
     # 2. sensitivity: indices for selection, the map for the report ------------
     t = time.perf_counter()
     distributions = config.distributions()
-    model = _model()
     from .evaluate import feature_indices
-    from .sensitivity import design, sensitivity_map, simulate_design
+    from .sensitivity import sensitivity_map
 
     n_nodes = config.sensitivity.n_nodes
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PlacementWarning)
-        # The design runs feed both the feature indices and the 21-area map: simulate once.
-        runs = simulate_design(design(distributions, n_nodes=n_nodes), model, n_samples=config.data.n_samples)
+        # The design runs feed both the feature indices and the 21-area map: simulate (or read) once.
+        runs, sensitivity_text = sensitivity_runs(config)
         indices = (
             feature_indices(None, distributions, n_nodes=n_nodes, signals=runs, windows=config.features.windows) if config.sensitivity.selection == "mdrm" else None
         )
-        smap = sensitivity_map(None, distributions, statistic=config.sensitivity.statistic, n_nodes=n_nodes, signals=runs)
+        smap = sensitivity_map(None, distributions, statistic=config.sensitivity.statistic, n_nodes=n_nodes, signals=_map_geometry(runs))
     n_sens_warnings = sum(1 for w in caught if issubclass(w.category, PlacementWarning))
     timings["sensitivity"] = time.perf_counter() - t
-    say(f"sensitivity: {len(indices) if indices is not None else 0} feature indices, map of {len(smap.columns)} areas ({timings['sensitivity']:.1f} s)")
+    say(
+        f"sensitivity: {len(indices) if indices is not None else 0} feature indices, map of {len(smap.columns)} areas, "
+        f"{sensitivity_text} ({timings['sensitivity']:.1f} s)"
+    )
 
     # 3. evaluator and search space ---------------------------------------------
     evaluator = build_evaluator(config, signals, indices)
@@ -378,6 +413,7 @@ def run_study(
 
         facts = {
             "data": data_text,
+            "sensitivity_source": sensitivity_text,
             "sampler": config.search.sampler,
             "n_new": outcome.n_run,
             "budget": config.search.budget,

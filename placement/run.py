@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from pathlib import Path
 import time
 from typing import Sequence
 
@@ -44,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes on this machine sharing the study (default 1; N > 1 uses results/<name>/study.journal unless --storage is given)")
     p.add_argument("--report-only", action="store_true", help="run no trial: write the reports of the stored study (e.g. a shared --storage postgresql+psycopg2://…)")
     p.add_argument("--heartbeat", type=int, default=None, metavar="S", help="seconds between heartbeats of workers on a database server (default 20; a trial is stale after 3)")
+    p.add_argument("--design-only", action="store_true", help="write the FE or rig runs the study needs (placement design) and stop")
     p.add_argument("--fresh", action="store_true", help="delete a stored study of the same name and start over (default: resume it)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--quiet", action="store_true", help="print only the final table")
@@ -71,6 +73,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .report.summary import front_text
         from .workers import cli_hooks
 
+        if args.design_only:
+            from .cli import run_design
+
+            return run_design(args.study, args.out and str(Path(args.out) / "runs"))
         config = load_config(args.study).with_overrides(n_trials=args.n_trials, seed=args.seed, out=args.out, storage=args.storage)
         # Before the storage is resolved: an unwritable folder is reported as such, not
         # as a storage that cannot be opened, and before any simulation runs.
@@ -111,7 +117,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def console() -> None:
     """Entry point of the ``placement`` console script (``placement import ...`` goes to :mod:`.cli`)."""
-    if sys.argv[1:2] == ["import"]:
+    from .cli import SUBCOMMANDS
+
+    if sys.argv[1:2] and sys.argv[1] in SUBCOMMANDS:
         from .cli import main as subcommand
 
         sys.exit(subcommand(sys.argv[1:]))

@@ -381,7 +381,17 @@ def _source_lines(facts: Mapping[str, Any], validated: bool) -> list[str]:
             "*pool score*, measured on the same conditions the search optimised on. It flatters the chosen sets; "
             "treat small differences as noise."
         )
-    return [line for line in (where, window_text, how) if line]
+    sens = str(facts.get("sensitivity_source", "")).strip()
+    indices = ""
+    if sens:
+        if source != "model" and "embedded" in sens.lower():
+            indices = (
+                f"**The feature selection's sensitivity indices come from the embedded tire model, not your tire** ({sens}); "
+                "run the MDRM nodes on your tire (`placement design`) and set `sensitivity: {source: dataset, path: ...}`."
+            )
+        else:
+            indices = f"Sensitivity indices: {sens}."
+    return [line for line in (where, indices, window_text, how) if line]
 
 
 def _front_table(front: pd.DataFrame, targets: Sequence[str], error: str) -> str:

@@ -34,6 +34,7 @@ from .maps import (
     area_windows,
     classify,
     sensitivity_map,
+    match_design_runs,
     simulate_design,
     tire_inputs,
 )
@@ -57,6 +58,7 @@ __all__ = [
     "STATISTICS",
     "SensitivityMap",
     "area_angles",
+    "match_design_runs",
     "area_windows",
     "area_statistics",
     "simulate_design",

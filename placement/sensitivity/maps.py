@@ -434,6 +434,76 @@ def simulate_design(
     return signals
 
 
+#: Smallest tolerance per condition column when matching a user's runs to design
+#: nodes, in the column's unit (a CSV written with 5-6 significant digits passes).
+NODE_TOLERANCE_FLOOR: dict[str, float] = {
+    "slip_ratio": 1e-5,
+    "slip_angle_deg": 1e-3,
+    "load_N": 0.5,
+    "pressure_MPa": 1e-4,
+    "speed_kmh": 1e-2,
+    "friction": 1e-4,
+}
+#: Relative tolerance of a node, as a fraction of its input's spread over the design.
+NODE_TOLERANCE_REL = 1e-3
+
+
+def match_design_runs(signals: Signals, design_: Design, *, source: str = "the runs") -> Signals:
+    """The user's own runs of a design, found node by node and put in the design's order.
+
+    FE or rig runs of the Gauss nodes come in any order, may hold extra runs, and
+    carry the nodes rounded to the digits the export wrote.  Each design run is
+    matched to the one row whose every condition column lies within
+    ``max(NODE_TOLERANCE_REL · spread, NODE_TOLERANCE_FLOOR)`` of the node (the
+    spread is the column's range over the design; a fixed column has none, so the
+    floor applies).
+
+    Parameters
+    ----------
+    signals : Signals
+        The user's runs (``load_dataset`` of their import).
+    design_ : Design
+        ``placement.sensitivity.design(inputs, n_nodes=...)`` of the study.
+    source : str, keyword-only
+        Named in messages (the file).
+
+    Returns
+    -------
+    Signals
+        ``signals.subset`` in the design's run order, so that row ``r`` is run ``r``.
+
+    Raises
+    ------
+    DataError
+        One line naming the first run that is missing (with the nearest row and
+        the column that is off, and the tolerance) or matched twice.
+    """
+    from ..names import CONDITION_COLUMNS
+
+    want = design_.conditions.loc[:, list(CONDITION_COLUMNS)].to_numpy(dtype=float)
+    have = signals.conditions.loc[:, list(CONDITION_COLUMNS)].to_numpy(dtype=float)
+    spread = np.ptp(want, axis=0)
+    tol = np.maximum(NODE_TOLERANCE_REL * spread, np.array([NODE_TOLERANCE_FLOOR[c] for c in CONDITION_COLUMNS]))
+    off = np.abs(have[None, :, :] - want[:, None, :]) / tol  # (runs, rows, columns), in tolerances
+    worst = off.max(axis=2)
+    order = np.empty(len(want), dtype=np.int64)
+    for r in range(len(want)):
+        hits = np.flatnonzero(worst[r] <= 1.0)
+        node = ", ".join(f"{c}={want[r, j]:.6g}" for j, c in enumerate(CONDITION_COLUMNS))
+        if hits.size == 0:
+            near = int(np.argmin(worst[r]))
+            j = int(np.argmax(off[r, near]))
+            col = CONDITION_COLUMNS[j]
+            raise DataError(
+                f"{source}: MDRM run {r} ({node}) is missing: the nearest row {near} has {col}={have[near, j]:.6g}, "
+                f"off by {abs(have[near, j] - want[r, j]):.3g} (tolerance {tol[j]:.3g}); run that node (mdrm_runs.csv from `placement design`)"
+            )
+        if hits.size > 1:
+            raise DataError(f"{source}: MDRM run {r} ({node}) is matched by rows {hits[:3].tolist()}; keep one run per node")
+        order[r] = hits[0]
+    return signals.subset(order)
+
+
 def sensitivity_map(
     model: Any | Callable[[pd.DataFrame], Signals],
     inputs: Mapping[str, Any] | None = None,
