@@ -78,24 +78,26 @@ __all__ = [
 
 
 @functools.lru_cache(maxsize=16)
-def _kernels(n: int, dtype: str, smoothing_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Smoothing kernel and the same times ``ik`` and ``−k²`` for an n-point rfft.
+def _kernels(n: int, dtype: str, smoothing_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Smoothing kernel and the same times ``ik``, ``−k²`` and ``−ik³`` for an n-point rfft.
 
     Condition-independent, cached per (n, dtype, smoothing angle); read-only.
     The Nyquist harmonic of a real signal has no well-defined odd derivative, so
-    the first-derivative multiplier is 0 there for even n.
+    the odd-derivative multipliers are 0 there for even n.
     """
     real = np.dtype(dtype).type
     harmonic = np.arange(n // 2 + 1, dtype=real)
     kernel = np.exp(-0.5 * (harmonic * real(smoothing_rad)) ** 2).astype(real)
     complex_type = np.result_type(real, np.complex64)
     d1 = (1j * harmonic * kernel).astype(complex_type)
+    d3 = (-1j * harmonic**3 * kernel).astype(complex_type)
     if n % 2 == 0:
         d1[-1] = 0.0
+        d3[-1] = 0.0
     d2 = (-(harmonic**2) * kernel).astype(real)
-    for a in (kernel, d1, d2):
+    for a in (kernel, d1, d2, d3):
         a.setflags(write=False)
-    return kernel, d1, d2
+    return kernel, d1, d2, d3
 
 
 def spectral(field: np.ndarray, radius_m: float, smoothing_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -120,7 +122,7 @@ def spectral(field: np.ndarray, radius_m: float, smoothing_m: float) -> tuple[np
     n = field.shape[-1]
     spec = sfft.rfft(field, axis=-1)  # single precision in, single precision out
     real = "float32" if field.dtype == np.float32 else "float64"
-    kernel, d1, d2 = _kernels(n, real, float(smoothing_m / radius_m))
+    kernel, d1, d2, _ = _kernels(n, real, float(smoothing_m / radius_m))
     f = sfft.irfft(spec * kernel, n=n, axis=-1)
     df = sfft.irfft(spec * d1, n=n, axis=-1)
     d2f = sfft.irfft(spec * d2, n=n, axis=-1)
@@ -134,27 +136,32 @@ def derivatives(
     *,
     first: slice | list[int],
     second: slice | list[int],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    third: slice | list[int],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`spectral` for fields of shape (n, k, N), with derivatives only of some rows.
 
     One rfft of all rows; the smoothed value of every row, the first derivative
-    of the rows ``first`` and the second of the rows ``second`` (the others are
-    not needed downstream, and each skipped row saves an inverse transform).
+    of the rows ``first``, the second of the rows ``second`` and the third of
+    the rows ``third`` (the others are not needed downstream, and each skipped
+    row saves an inverse transform).
 
     Returns
     -------
     f : ndarray, shape (n, k, N)
     df : ndarray, shape (n, len(first), N)
     d2f : ndarray, shape (n, len(second), N)
+    d3f : ndarray, shape (n, len(third), N)
+        Per rad, rad², rad³.
     """
     n = field.shape[-1]
     spec = sfft.rfft(field, axis=-1)
     real = "float32" if field.dtype == np.float32 else "float64"
-    kernel, d1, d2 = _kernels(n, real, float(smoothing_m / radius_m))
+    kernel, d1, d2, d3 = _kernels(n, real, float(smoothing_m / radius_m))
     f = sfft.irfft(spec * kernel, n=n, axis=-1)
     df = sfft.irfft(spec[:, first] * d1, n=n, axis=-1)
     d2f = sfft.irfft(spec[:, second] * d2, n=n, axis=-1)
-    return f, df, d2f
+    d3f = sfft.irfft(spec[:, third] * d3, n=n, axis=-1)
+    return f, df, d2f, d3f
 
 
 def _f32(fn: np.ufunc, x: np.ndarray) -> np.ndarray:

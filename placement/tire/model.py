@@ -43,7 +43,7 @@ from ..errors import ConfigError
 from ..names import DERIVED_COLUMNS, FORCES, POSITIONS, RESPONSES
 from . import belt, contact
 from .geometry import angle_grid, as_conditions
-from .responses import position_responses
+from .responses import neutral_radius, position_responses
 
 __all__ = ["TireModel"]
 
@@ -104,8 +104,9 @@ class TireModel:
         by 1.7 % of Ω²R; 1 MN/m² by 0.2 %.)
     belt_tangential_foundation_N_per_m2 : float
         k_t, calibrated so that :meth:`static_stiffness` gives Table 2's
-        longitudinal 122.22 N/mm with the tread's share from C_κ (82.8 kN/m²
-        with k_r = 1 MN/m²).
+        longitudinal 122.22 N/mm with the tread's share from C_κ (81.6 kN/m²
+        with k_r = 1 MN/m² and the ring at the belt's neutral radius, 4 mm
+        outside the crown liner; 82.8 kN/m² when the ring sat on the liner).
     lateral_foundation_N_per_m2 : float
         c_y of the string model, calibrated to Table 2's lateral 78.31 N/mm.
     relaxation_length_m : float
@@ -179,7 +180,7 @@ class TireModel:
     belt_bending_stiffness_Nm2: float = 10.0
     belt_width_m: float = 0.16
     belt_radial_foundation_N_per_m2: float = 1.0e6
-    belt_tangential_foundation_N_per_m2: float = 8.28e4
+    belt_tangential_foundation_N_per_m2: float = 8.16e4
     lateral_foundation_N_per_m2: float = 2.849e5
     relaxation_length_m: float = 0.10
     belt_tail_decay_per_m: float = 14.0
@@ -298,20 +299,21 @@ class TireModel:
         a = pat["half_length_m"]
         c_kappa, c_alpha = contact.slip_stiffness(self, cond["load_N"].to_numpy())
         n_grid = 4096
-        arc = self.liner_radius_m * angle_grid(n_grid)[None, :]
+        ring = self._belt_radius_m
+        arc = ring * angle_grid(n_grid)[None, :]
         uniform = np.where(np.abs(arc) < a[:, None], 1.0 / (2.0 * a[:, None]), 0.0)  # N/m per N
         inside = np.abs(arc) < a[:, None]
-        pretension = pressure * 1e6 * self.belt_width_m * self.liner_radius_m
+        pretension = pressure * 1e6 * self.belt_width_m * ring
         u2 = belt.tangential_response(
             uniform,
-            radius=self.liner_radius_m,
+            radius=ring,
             pretension_N=np.atleast_1d(pretension),
             bending_Nm2=self.belt_bending_stiffness_Nm2,
             radial_foundation=self.belt_radial_foundation_N_per_m2,
             tangential_foundation=self.belt_tangential_foundation_N_per_m2,
         )
         u3 = belt.lateral_response(
-            uniform, radius=self.liner_radius_m, foundation=self.lateral_foundation_N_per_m2, relaxation_m=self.relaxation_length_m
+            uniform, radius=ring, foundation=self.lateral_foundation_N_per_m2, relaxation_m=self.relaxation_length_m
         )
         belt_x = float(u2[inside].mean())
         belt_y = float(u3[inside].mean())
@@ -402,6 +404,20 @@ class TireModel:
             meta=self.meta,
         )
 
+    @property
+    def _belt_radius_m(self) -> float:
+        """Undeformed radius of the crown belt's neutral line (the ring), m."""
+        return float(self._strip_radii()[1])
+
+    def _strip_radii(self) -> np.ndarray:
+        """Undeformed neutral-line radius of the three belt strips (left shoulder, crown, right shoulder), m.
+
+        The liner lies ``bending_offset_m`` inside the belt's neutral line
+        (:func:`.responses.neutral_radius`), so the ring the belt model solves is
+        that much larger than the liner radius.
+        """
+        return neutral_radius(np.array([self.shoulder_radius_m, self.liner_radius_m, self.shoulder_radius_m]))
+
     def _strips(self, cond: pd.DataFrame, derived: pd.DataFrame, forces: pd.DataFrame) -> dict[str, np.ndarray]:
         """Deflection, half-length and contact angle of the three belt strips, shape (n, 3)."""
         delta = derived["deflection_m"].to_numpy()
@@ -416,7 +432,7 @@ class TireModel:
         a_fac = np.where(shoulder > 0, self.shoulder_length_factor * load_share**self.contact_length_load_exponent, 1.0)
         delta_s = delta[:, None] * d_fac
         a_s = a[:, None] * a_fac
-        radius = np.array([self.shoulder_radius_m, self.liner_radius_m, self.shoulder_radius_m])[None, :]
+        radius = self._strip_radii()[None, :]
         theta_c = np.arctan(a_s / (self.outer_radius_m - delta_s))
         # Keep the flat inside the undeformed strip (its edge value w_e ≥ 0).
         theta_c = np.minimum(theta_c, 0.98 * np.arccos(np.clip(1.0 - delta_s / radius, -1.0, 1.0)))
@@ -435,7 +451,7 @@ class TireModel:
         """
         if self.belt_tail_from_ring:
             ei = self.belt_bending_stiffness_Nm2
-            tension = np.asarray(pressure_MPa, dtype=float) * 1e6 * self.belt_width_m * self.liner_radius_m
+            tension = np.asarray(pressure_MPa, dtype=float) * 1e6 * self.belt_width_m * self._belt_radius_m
             root = np.sqrt(self.belt_radial_foundation_N_per_m2 / ei)
             decay_m = 0.5 * np.sqrt(tension / ei + 2.0 * root)
             mu2_m = 0.25 * (tension / ei - 2.0 * root)
@@ -454,8 +470,8 @@ class TireModel:
         n = len(cond)
         tau = angle_grid(n_grid)
         strips = self._strips(cond, derived, forces)
-        rb = self.liner_radius_m
-        strip_radius = np.array([self.shoulder_radius_m, rb, self.shoulder_radius_m])
+        strip_radius = self._strip_radii()
+        rb = float(strip_radius[1])  # the crown's ring carries the shear
 
         # The three strips in one call, vectorised over conditions × strips (row-major
         # (n, 3) flattening, so the result reshapes to (n, 3, N) without a copy).
@@ -506,7 +522,11 @@ class TireModel:
         fields[:, 9] = belt.lateral_response(
             fy * shape, radius=rb, foundation=self.lateral_foundation_N_per_m2, relaxation_m=self.relaxation_length_m
         )
-        f, df, d2f = belt.derivatives(fields, rb, self.smoothing_m, first=slice(0, 6), second=[0, 1, 2, 3, 4, 5, 9])
+        # Smoothing over a few mm of the liner; third derivatives of the in-plane
+        # fields for the liner point's offset from the neutral line (responses).
+        f, df, d2f, d3f = belt.derivatives(
+            fields, self.liner_radius_m, self.smoothing_m, first=slice(0, 6), second=[0, 1, 2, 3, 4, 5, 9], third=slice(0, 6)
+        )
         # The per-position stage works on n × 7 × N arrays; blocks of a few
         # conditions keep its dozens of temporaries in the L2 cache (measured:
         # 8 conditions per block is ~1.5× faster per condition than 32).
@@ -515,9 +535,8 @@ class TireModel:
             b = slice(lo, min(lo + _POSITION_BLOCK, n))
             position_responses(
                 self,
-                strip_radius,
-                (f[b, 0:3], df[b, 0:3], d2f[b, 0:3]),
-                (f[b, 3:6], df[b, 3:6], d2f[b, 3:6]),
+                (f[b, 0:3], df[b, 0:3], d2f[b, 0:3], d3f[b, 0:3]),
+                (f[b, 3:6], df[b, 3:6], d2f[b, 3:6], d3f[b, 3:6]),
                 (f[b, 9], None, d2f[b, 6]),
                 f[b, 6:9],
                 spin[b],

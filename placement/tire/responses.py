@@ -74,7 +74,7 @@ import numpy as np
 from ..names import RESPONSES
 from .geometry import POSITION_GEOMETRY
 
-__all__ = ["position_responses", "STRIP_OF_POSITION"]
+__all__ = ["position_responses", "STRIP_OF_POSITION", "BELT_POSITIONS", "neutral_radius"]
 
 #: Belt strip (0 left shoulder, 1 crown, 2 right shoulder) each position follows.
 STRIP_OF_POSITION: np.ndarray = np.array([0 if p.side < 0 else 2 if p.side > 0 else 1 for p in POSITION_GEOMETRY])
@@ -87,13 +87,44 @@ _Z = np.array([p.bending_offset_m for p in POSITION_GEOMETRY])
 _IS_CROWN = np.array([p.side == 0 for p in POSITION_GEOMETRY])
 _IS_SHOULDER = np.array([p.name.startswith("shoulder") for p in POSITION_GEOMETRY])
 
+# Positions bonded under the belt (blend 1: they move with their strip).  Their
+# liner normal lies in the wheel plane, so the liner point sits z inward of the
+# belt's neutral line along the path normal; on the sidewall and rim the liner's
+# normal is nearly axial and the point moves in the wheel plane with the ply.
+_ON_BELT = _BLEND >= 1.0
+_belt_index = np.flatnonzero(_ON_BELT)
+#: Slice of the positions on the belt (shoulder_l, crown, shoulder_r), in strip order 0, 1, 2.
+BELT_POSITIONS: slice = slice(int(_belt_index[0]), int(_belt_index[-1]) + 1)
+assert (np.arange(len(POSITION_GEOMETRY))[BELT_POSITIONS] == _belt_index).all()
+assert (STRIP_OF_POSITION[BELT_POSITIONS] == [0, 1, 2]).all()
+# In-plane offset of each liner point from the line it follows, m.
+_Z_PATH = np.where(_ON_BELT, _Z, 0.0)
+_Z_BELT = _Z[BELT_POSITIONS]
+
+
+def neutral_radius(liner_radius_m: np.ndarray) -> np.ndarray:
+    """Undeformed radius of the belt's neutral line over the liner of the three strips.
+
+    Parameters
+    ----------
+    liner_radius_m : ndarray, shape (3,)
+        Undeformed liner radius under the left shoulder, crown and right
+        shoulder, m.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        Liner radius plus the liner's offset z from the belt's neutral line
+        (:attr:`.geometry.PositionGeometry.bending_offset_m`), m.
+    """
+    return np.asarray(liner_radius_m, dtype=float) + _Z_BELT
+
 
 def position_responses(
     model: Any,
-    strip_radius: np.ndarray,
-    r: tuple[np.ndarray, np.ndarray, np.ndarray],
-    delta: tuple[np.ndarray, np.ndarray, np.ndarray],
-    y: tuple[np.ndarray, np.ndarray, np.ndarray],
+    r: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    delta: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    y: tuple[np.ndarray, np.ndarray | None, np.ndarray],
     chi: np.ndarray,
     spin: np.ndarray,
     out: np.ndarray,
@@ -105,11 +136,10 @@ def position_responses(
     model : TireModel
         Reads ``sidewall_bulge_gain``, ``sidewall_meridian_length_m``,
         ``crown_transverse_radius_m``.
-    strip_radius : ndarray, shape (3,)
-        Undeformed liner radius ``R_s`` of the three strips, m.
-    r, delta : tuple of 3 ndarray, shape (n, 3, N)
-        Strip radius change ``r_b − R_s`` (m) and angle offset Δ_b = θ_b − τ
-        (rad): value, first and second τ-derivative.
+    r, delta : tuple of 4 ndarray, shape (n, 3, N)
+        Radius change of each strip's neutral line from its undeformed radius,
+        ``r_b − R_n`` (m; :func:`neutral_radius`), and its angle offset
+        ``Δ_b = θ_b − τ`` (rad): value, first, second and third τ-derivative.
     y : tuple of 3 ndarray (or None), shape (n, N)
         Lateral belt deflection (m) and its derivatives; the first derivative
         is not used and may be None.
@@ -123,6 +153,7 @@ def position_responses(
     dt = out.dtype if out.dtype in (np.float32, np.float64) else np.dtype(np.float64)
     strip = STRIP_OF_POSITION
     idx = {name: i for i, name in enumerate(RESPONSES)}
+    belt = BELT_POSITIONS
 
     def col(values: np.ndarray) -> np.ndarray:
         return np.asarray(values, dtype=dt)[None, :, None]
@@ -134,13 +165,14 @@ def position_responses(
     def view(name: str) -> np.ndarray:
         return out[:, :, idx[name]]
 
-    # Every line below is one pass over an n × 7 × N array: this stage dominates
-    # the run time, so the formulas are arranged for few passes, with the
-    # position constants (blend f, bulge, offsets) folded into (1, 7, 1) factors.
+    # Every line below is one pass over an n × 7 × N array (n × 3 × N for the
+    # belt positions): this stage dominates the run time, so the formulas are
+    # arranged for few passes, with the position constants (blend f, bulge,
+    # offsets) folded into (1, 7, 1) factors.
     bulge_gain = model.sidewall_bulge_gain * _BULGE
     f = col(_BLEND)
     r0 = col(_R0)
-    z = col(_Z)
+    z_belt = col(_Z_BELT)
     side_bulge = col(_SIDE * bulge_gain)
     crown_bend = np.where(_IS_CROWN, 1.0, np.where(_IS_SHOULDER, -1.0, 0.0)) / model.crown_transverse_radius_m
     z_bend = col(_Z * crown_bend)
@@ -148,10 +180,10 @@ def position_responses(
     omega2 = (spin**2).astype(dt)[:, None, None]
     yb, d2yb = (np.asarray(a, dtype=dt)[:, None, :] for a in (y[0], y[2]))
 
-    # dr = r_b − R_s ≤ 0 near the patch: minus the approach of belt edge and bead, m.
+    # dr = r_b − R_n ≤ 0 near the patch: minus the approach of belt edge and bead, m.
     dr = gather(r[0])
     # Lateral: blended belt shift plus the outward bulge (sign −side: left is +y),
-    # U3 = f y_b − side·g·(R_s − r_b), A3 = Ω² (f y_b'' − side·g·(R_s − r_b)'').
+    # U3 = f y_b − side·g·(R_n − r_b), A3 = Ω² (f y_b'' − side·g·(R_n − r_b)'').
     u3 = view("U3")
     np.multiply(dr, side_bulge, out=u3)
     u3 += yb * f
@@ -159,14 +191,16 @@ def position_responses(
     a3 = view("A3")
     np.multiply(d2, side_bulge * omega2, out=a3)
     a3 += (d2yb * omega2) * f
-    # LE3 = z (bend·χ − (π/ℓ)² g (R_s − r_b)).
+    # LE3 = z (bend·χ − (π/ℓ)² g (R_n − r_b)).
     le3 = view("LE3")
     np.multiply(gather(chi), z_bend, out=le3)
     le3 += dr * z_meridian
 
-    # In-plane path: r = r0 − f (R_s − r_b), θ = τ + f Δ_b.
+    # The line each point follows (the belt's neutral line on the belt, the point
+    # itself on the sidewall and rim): r = R + f (r_b − R_n), θ = τ + f Δ_b with
+    # the undeformed radius R = r0 + z_path.
     rad = np.multiply(dr, f, out=dr)
-    rad += r0
+    rad += col(_R0 + _Z_PATH)
     d2rad = np.multiply(d2, f, out=d2)
     drad = gather(r[1])
     drad *= f
@@ -177,46 +211,80 @@ def position_responses(
     d2th *= f
 
     vt = rad * dth  # tangential speed per unit τ
-    length2 = drad * drad
-    length2 += vt * vt
-    inv_length = np.sqrt(length2)
-    # LE2 membrane part: hoop stretch ln(L/r0) (float32 keeps ~1e-7 of strain).
-    hoop = inv_length / r0
+    length = drad * drad
+    length += vt * vt
+    np.sqrt(length, out=length)
+    inv_length = np.divide(1.0, length)
+    # Hoop stretch of the line, ln(L/r0) (float32 keeps ~1e-7 of strain).
+    hoop = np.multiply(length, 1.0 / r0, out=length)
     np.log(hoop, out=hoop)
-    np.divide(1.0, inv_length, out=inv_length)
     a_r = np.multiply(dth, dth)
     a_r *= rad
     np.subtract(d2rad, a_r, out=a_r)  # r'' − r θ'²
-    a_t = np.multiply(rad, d2th, out=d2th)
-    dth *= drad
-    dth *= 2.0
-    a_t += dth  # r θ'' + 2 r' θ'
+    a_t = np.multiply(rad, d2th)
+    a_t += 2.0 * drad * dth  # r θ'' + 2 r' θ'
+    # Acceleration of the line per Ω² on its inward normal n = (−rθ', r')/L and
+    # on its tangent t = (r', rθ')/L (polar components).
     normal = a_t * drad
     normal -= a_r * vt
-    normal *= inv_length  # acceleration along axis 1, per Ω²
+    normal *= inv_length
     along = np.multiply(a_r, drad, out=a_r)
     along += np.multiply(a_t, vt, out=a_t)
     along *= inv_length
+    # Turning rate of the line per unit τ, κL = (X''·n)/L (1 on the undeformed circle).
+    turn = normal * inv_length
+
+    # The liner point on the belt, X = X_n + z n: with n' = −κL t and t' = κL n,
+    # X'' = X_n'' − z ((κL)' t + (κL)² n), where (κL)' = (X_n'''·n)/L − 2 κL (X_n''·t)/L
+    # and the polar jerk X_n''' = (r''' − 3r'θ'² − 3rθ'θ'', rθ''' + 3r'θ'' + 3r''θ' − rθ'³).
+    # Belt positions follow their strip with f = 1, so r''' and Δ''' are the strips'.
+    b_rad, b_drad, b_d2rad = rad[:, belt], drad[:, belt], d2rad[:, belt]
+    b_dth, b_d2th, b_vt, b_inv = dth[:, belt], d2th[:, belt], vt[:, belt], inv_length[:, belt]
+    b_turn = turn[:, belt]
+    jerk_t = np.asarray(delta[3], dtype=dt) * b_rad
+    jerk_t += 3.0 * (b_drad * b_d2th + b_d2rad * b_dth)
+    jerk_t -= b_vt * b_dth * b_dth
+    jerk_r = np.multiply(b_drad, b_dth)
+    jerk_r += b_rad * b_d2th
+    jerk_r *= -3.0 * b_dth
+    jerk_r += np.asarray(r[3], dtype=dt)
+    jerk_n = jerk_t * b_drad
+    jerk_n -= jerk_r * b_vt
+    jerk_n *= b_inv * b_inv  # (X_n'''·n)/L
+    dturn = np.multiply(b_turn, along[:, belt])
+    dturn *= -2.0 * b_inv
+    dturn += jerk_n  # (κL)'
+    normal[:, belt] -= z_belt * b_turn * b_turn
+    along[:, belt] -= z_belt * dturn
     np.multiply(normal, omega2, out=view("A1"))
     np.multiply(along, -omega2, out=view("A2"))
 
-    dlt = gather(delta[0])
-    dlt *= f
-    # U1 = r0 − r cos Δ, U2 = −r sin Δ.
-    tmp = np.cos(dlt, out=drad)
-    tmp *= rad
-    np.subtract(r0, tmp, out=view("U1"))
-    np.sin(dlt, out=dlt)
-    dlt *= rad
-    np.negative(dlt, out=view("U2"))
+    # LE2: on the belt the liner fibre's own stretch |X'|/r0 = L (1 − zκ)/r0; on
+    # the sidewall and rim ln(L/r0) plus the ply's bending z (1/r0 − κ).
+    curvature = np.multiply(turn, inv_length, out=turn)  # κ, 1/m
+    off_belt_z = np.where(_ON_BELT, 0.0, _Z)
+    bend = np.multiply(curvature, col(-off_belt_z))
+    bend += col(off_belt_z / _R0)
+    bend[:, belt] = np.log1p(-z_belt * curvature[:, belt])
+    hoop += bend
+    view("LE2")[...] = hoop
+    hoop += le3
+    np.negative(hoop, out=view("LE1"))
 
-    # LE2 = ln(L/r0) + z (1/r0 − κ) with the curvature κ = (A1/Ω²)/L².
-    curvature = normal
-    curvature *= inv_length
-    curvature *= inv_length
-    curvature *= z
-    hoop += z / r0
-    le2 = np.subtract(hoop, curvature, out=hoop)
-    out[:, :, idx["LE2"]] = le2
-    le2 += le3
-    np.negative(le2, out=view("LE1"))
+    # U: the point's displacement on the undeformed axes at τ, U1 = r0 − X·e_r(τ),
+    # U2 = −X·e_t(τ).  With X = P e_r(θ) + Q e_θ(θ) and θ = τ + φ: P = r, Q = 0 off
+    # the belt; P = r − z rθ'/L, Q = z r'/L on it.
+    phi = gather(delta[0])
+    phi *= f
+    cos_phi = np.cos(phi)
+    sin_phi = np.sin(phi, out=phi)
+    q = z_belt * b_drad * b_inv
+    q_sin = q * sin_phi[:, belt]
+    q *= cos_phi[:, belt]
+    b_rad -= z_belt * b_vt * b_inv
+    cos_phi *= rad
+    np.subtract(r0, cos_phi, out=view("U1"))
+    sin_phi *= rad
+    np.negative(sin_phi, out=view("U2"))
+    out[:, belt, idx["U1"]] += q_sin
+    out[:, belt, idx["U2"]] -= q
