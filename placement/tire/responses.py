@@ -67,6 +67,7 @@ and its *maximum* at the contact centre; this model gives the mirror image
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -120,6 +121,39 @@ def neutral_radius(liner_radius_m: np.ndarray) -> np.ndarray:
     return np.asarray(liner_radius_m, dtype=float) + _Z_BELT
 
 
+@functools.lru_cache(maxsize=8)
+def _factors(
+    n_cond: int, n_grid: int, dtype: str, bulge_gain: float, meridian_length_m: float, crown_radius_m: float
+) -> dict[str, np.ndarray]:
+    """The per-position constants spread to full (n, 7, N) arrays (belt ones to (n, 3, N)), read-only.
+
+    numpy multiplies two contiguous arrays about 2.5× faster than an array by a
+    (1, 7, 1) factor (whose inner loops are 7n short rows), and the constants
+    depend only on the block shape and three model parameters, so they are
+    built once and cached.
+    """
+    gain = bulge_gain * _BULGE
+    crown_bend = np.where(_IS_CROWN, 1.0, np.where(_IS_SHOULDER, -1.0, 0.0)) / crown_radius_m
+    off_belt_z = np.where(_ON_BELT, 0.0, _Z)
+    rows = {
+        "f": _BLEND,
+        "r0": _R0,
+        "path_radius": _R0 + _Z_PATH,
+        "side_bulge": _SIDE * gain,
+        "z_bend": _Z * crown_bend,
+        "z_meridian": _Z * (np.pi / meridian_length_m) ** 2 * gain,
+        "inv_r0": 1.0 / _R0,
+        "bend_r0": off_belt_z / _R0,
+        "bend_z": -off_belt_z,
+    }
+    out = {k: np.broadcast_to(np.asarray(v, dtype=dtype)[None, :, None], (n_cond, len(v), n_grid)).copy() for k, v in rows.items()}
+    out["z_belt"] = np.broadcast_to(np.asarray(_Z_BELT, dtype=dtype)[None, :, None], (n_cond, _Z_BELT.size, n_grid)).copy()
+    out["belt_radius"] = np.ascontiguousarray(out["path_radius"][:, BELT_POSITIONS])
+    for a in out.values():
+        a.setflags(write=False)
+    return out
+
+
 def position_responses(
     model: Any,
     r: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
@@ -151,16 +185,13 @@ def position_responses(
         Written in place (any float dtype).
     """
     dt = out.dtype if out.dtype in (np.float32, np.float64) else np.dtype(np.float64)
-    strip = STRIP_OF_POSITION
     idx = {name: i for i, name in enumerate(RESPONSES)}
     belt = BELT_POSITIONS
 
-    def col(values: np.ndarray) -> np.ndarray:
-        return np.asarray(values, dtype=dt)[None, :, None]
-
     def gather(field: np.ndarray) -> np.ndarray:
-        # Fancy indexing already copies: the result is the caller's to overwrite.
-        return field[:, strip].astype(dt, copy=False)
+        # Fancy indexing copies (the result is the caller's to overwrite); measured
+        # faster than broadcasting each strip into its positions.
+        return field[:, STRIP_OF_POSITION].astype(dt, copy=False)
 
     def view(name: str) -> np.ndarray:
         return out[:, :, idx[name]]
@@ -169,38 +200,39 @@ def position_responses(
     # belt positions): this stage dominates the run time, so the formulas are
     # arranged for few passes, with the position constants (blend f, bulge,
     # offsets) folded into (1, 7, 1) factors.
-    bulge_gain = model.sidewall_bulge_gain * _BULGE
-    f = col(_BLEND)
-    r0 = col(_R0)
-    z_belt = col(_Z_BELT)
-    side_bulge = col(_SIDE * bulge_gain)
-    crown_bend = np.where(_IS_CROWN, 1.0, np.where(_IS_SHOULDER, -1.0, 0.0)) / model.crown_transverse_radius_m
-    z_bend = col(_Z * crown_bend)
-    z_meridian = col(_Z * (np.pi / model.sidewall_meridian_length_m) ** 2 * bulge_gain)
-    omega2 = (spin**2).astype(dt)[:, None, None]
+    k = _factors(
+        out.shape[0],
+        out.shape[-1],
+        dt.name,
+        float(model.sidewall_bulge_gain),
+        float(model.sidewall_meridian_length_m),
+        float(model.crown_transverse_radius_m),
+    )
+    f, r0, z_belt = k["f"], k["r0"], k["z_belt"]
+    # Ω² spread to a full array once: three products by it then run contiguous.
+    omega2 = np.empty_like(f)
+    omega2[...] = (spin**2).astype(dt)[:, None, None]
     yb, d2yb = (np.asarray(a, dtype=dt)[:, None, :] for a in (y[0], y[2]))
 
-    # dr = r_b − R_n ≤ 0 near the patch: minus the approach of belt edge and bead, m.
-    dr = gather(r[0])
+    # r_b − R_n ≤ 0 near the patch: minus the approach of belt edge and bead, m.
     # Lateral: blended belt shift plus the outward bulge (sign −side: left is +y),
     # U3 = f y_b − side·g·(R_n − r_b), A3 = Ω² (f y_b'' − side·g·(R_n − r_b)'').
-    u3 = view("U3")
-    np.multiply(dr, side_bulge, out=u3)
+    dr = gather(r[0])
+    u3 = np.multiply(dr, k["side_bulge"], out=view("U3"))
     u3 += yb * f
     d2 = gather(r[2])
-    a3 = view("A3")
-    np.multiply(d2, side_bulge * omega2, out=a3)
-    a3 += (d2yb * omega2) * f
+    a3 = np.multiply(d2, k["side_bulge"])
+    a3 += d2yb * f
+    np.multiply(a3, omega2, out=view("A3"))
     # LE3 = z (bend·χ − (π/ℓ)² g (R_n − r_b)).
-    le3 = view("LE3")
-    np.multiply(gather(chi), z_bend, out=le3)
-    le3 += dr * z_meridian
+    le3 = np.multiply(gather(chi), k["z_bend"], out=view("LE3"))
+    le3 += np.multiply(dr, k["z_meridian"], out=a3)
 
     # The line each point follows (the belt's neutral line on the belt, the point
     # itself on the sidewall and rim): r = R + f (r_b − R_n), θ = τ + f Δ_b with
     # the undeformed radius R = r0 + z_path.
     rad = np.multiply(dr, f, out=dr)
-    rad += col(_R0 + _Z_PATH)
+    rad += k["path_radius"]
     d2rad = np.multiply(d2, f, out=d2)
     drad = gather(r[1])
     drad *= f
@@ -215,14 +247,12 @@ def position_responses(
     length += vt * vt
     np.sqrt(length, out=length)
     inv_length = np.divide(1.0, length)
-    # Hoop stretch of the line, ln(L/r0) (float32 keeps ~1e-7 of strain).
-    hoop = np.multiply(length, 1.0 / r0, out=length)
-    np.log(hoop, out=hoop)
-    a_r = np.multiply(dth, dth)
-    a_r *= rad
+    a_r = vt * dth
     np.subtract(d2rad, a_r, out=a_r)  # r'' − r θ'²
-    a_t = np.multiply(rad, d2th)
-    a_t += 2.0 * drad * dth  # r θ'' + 2 r' θ'
+    a_t = np.multiply(rad, d2th, out=d2th)
+    dth *= drad
+    dth *= 2.0
+    a_t += dth  # r θ'' + 2 r' θ'
     # Acceleration of the line per Ω² on its inward normal n = (−rθ', r')/L and
     # on its tangent t = (r', rθ')/L (polar components).
     normal = a_t * drad
@@ -234,54 +264,74 @@ def position_responses(
     # Turning rate of the line per unit τ, κL = (X''·n)/L (1 on the undeformed circle).
     turn = normal * inv_length
 
-    # The liner point on the belt, X = X_n + z n: with n' = −κL t and t' = κL n,
-    # X'' = X_n'' − z ((κL)' t + (κL)² n), where (κL)' = (X_n'''·n)/L − 2 κL (X_n''·t)/L
-    # and the polar jerk X_n''' = (r''' − 3r'θ'² − 3rθ'θ'', rθ''' + 3r'θ'' + 3r''θ' − rθ'³).
-    # Belt positions follow their strip with f = 1, so r''' and Δ''' are the strips'.
-    b_rad, b_drad, b_d2rad = rad[:, belt], drad[:, belt], d2rad[:, belt]
-    b_dth, b_d2th, b_vt, b_inv = dth[:, belt], d2th[:, belt], vt[:, belt], inv_length[:, belt]
-    b_turn = turn[:, belt]
-    jerk_t = np.asarray(delta[3], dtype=dt) * b_rad
-    jerk_t += 3.0 * (b_drad * b_d2th + b_d2rad * b_dth)
-    jerk_t -= b_vt * b_dth * b_dth
-    jerk_r = np.multiply(b_drad, b_dth)
-    jerk_r += b_rad * b_d2th
-    jerk_r *= -3.0 * b_dth
-    jerk_r += np.asarray(r[3], dtype=dt)
-    jerk_n = jerk_t * b_drad
-    jerk_n -= jerk_r * b_vt
-    jerk_n *= b_inv * b_inv  # (X_n'''·n)/L
-    dturn = np.multiply(b_turn, along[:, belt])
-    dturn *= -2.0 * b_inv
-    dturn += jerk_n  # (κL)'
-    normal[:, belt] -= z_belt * b_turn * b_turn
-    along[:, belt] -= z_belt * dturn
+    # The liner point on the belt, X = X_n + z n.  With n' = −κL t and t' = κL n,
+    # X'' = X_n'' − z ((κL)' t + (κL)² n) and (κL)' = (X_n'''·n)/L − 2 κL (X_n''·t)/L;
+    # the polar jerk X_n''' = (r''' − 3r'θ'² − 3rθ'θ'', rθ''' + 3r'θ'' + 3r''θ' − rθ'³)
+    # gives L (X_n'''·n) = r'(rθ''' + 3r'θ'' + 3r''θ' + 2rθ'³) − rθ'(r''' − 3rθ'θ'').
+    # The belt positions follow their strip (f = 1), so their rows are the strips'
+    # own, copied contiguous (a strided slice costs about twice as much per pass).
+    b_rad = np.add(r[0], k["belt_radius"], dtype=dt)
+    b_drad = np.array(r[1], dtype=dt)
+    b_d2rad = np.array(r[2], dtype=dt)
+    b_dth = np.add(delta[1], 1.0, dtype=dt)
+    b_d2th = np.array(delta[2], dtype=dt)
+    b_inv = inv_length[:, belt].copy()
+    b_turn = turn[:, belt].copy()
+    b_vt = b_rad * b_dth
+    z_inv = b_inv * z_belt
+    jerk = b_drad * b_d2th
+    jerk += np.multiply(b_d2rad, b_dth, out=b_d2rad)
+    w = np.multiply(b_vt, b_dth, out=b_d2rad)
+    w *= b_dth
+    jerk *= 1.5
+    jerk += w
+    jerk *= 2.0
+    jerk += np.multiply(b_rad, delta[3], out=w)
+    jerk *= b_drad
+    np.multiply(b_dth, b_d2th, out=w)
+    w *= b_rad
+    w *= -3.0
+    w += r[3]
+    w *= b_vt
+    jerk -= w  # L² (X_n'''·n)
+    # z (κL)' = (z/L) (L (X_n'''·n)/L − 2 κL (X_n''·t)).
+    jerk *= b_inv
+    np.multiply(b_turn, along[:, belt], out=w)
+    w *= 2.0
+    jerk -= w
+    jerk *= z_inv
+    along[:, belt] -= jerk
+    np.multiply(b_turn, z_belt, out=w)  # z κL
+    length[:, belt] -= w  # the liner's |X'| = L − z κL
+    w *= b_turn
+    normal[:, belt] -= w
     np.multiply(normal, omega2, out=view("A1"))
-    np.multiply(along, -omega2, out=view("A2"))
+    along *= omega2
+    np.negative(along, out=view("A2"))
 
-    # LE2: on the belt the liner fibre's own stretch |X'|/r0 = L (1 − zκ)/r0; on
-    # the sidewall and rim ln(L/r0) plus the ply's bending z (1/r0 − κ).
-    curvature = np.multiply(turn, inv_length, out=turn)  # κ, 1/m
-    off_belt_z = np.where(_ON_BELT, 0.0, _Z)
-    bend = np.multiply(curvature, col(-off_belt_z))
-    bend += col(off_belt_z / _R0)
-    bend[:, belt] = np.log1p(-z_belt * curvature[:, belt])
-    hoop += bend
-    view("LE2")[...] = hoop
-    hoop += le3
+    # LE2: on the belt the liner fibre's own stretch, ln(|X'|/r0); on the sidewall
+    # and rim ln(L/r0) plus the ply's bending z (1/r0 − κ), κ = κL/L.
+    hoop = np.multiply(length, k["inv_r0"], out=length)
+    np.log(hoop, out=hoop)  # float32 keeps ~1e-7 of strain
+    hoop += k["bend_r0"]
+    turn *= inv_length
+    turn *= k["bend_z"]
+    le2 = np.add(hoop, turn, out=view("LE2"))
+    np.add(le2, le3, out=hoop)
     np.negative(hoop, out=view("LE1"))
 
     # U: the point's displacement on the undeformed axes at τ, U1 = r0 − X·e_r(τ),
     # U2 = −X·e_t(τ).  With X = P e_r(θ) + Q e_θ(θ) and θ = τ + φ: P = r, Q = 0 off
-    # the belt; P = r − z rθ'/L, Q = z r'/L on it.
+    # the belt; P = r − z rθ'/L and Q = z r'/L on it.
     phi = gather(delta[0])
     phi *= f
-    cos_phi = np.cos(phi)
+    cos_phi = np.cos(phi, out=inv_length)
     sin_phi = np.sin(phi, out=phi)
-    q = z_belt * b_drad * b_inv
-    q_sin = q * sin_phi[:, belt]
+    b_vt *= z_inv
+    rad[:, belt] -= b_vt
+    q = np.multiply(b_drad, z_inv, out=b_drad)
+    q_sin = np.multiply(q, sin_phi[:, belt], out=w)
     q *= cos_phi[:, belt]
-    b_rad -= z_belt * b_vt * b_inv
     cos_phi *= rad
     np.subtract(r0, cos_phi, out=view("U1"))
     sin_phi *= rad
