@@ -179,6 +179,8 @@ def test_stiffness_grows_with_pressure():
 
 
 def test_crown_radial_acceleration_baseline_at_70_kmh():
+    # R is the radius of the liner point itself (0.3035 m, the nominal liner radius
+    # the features normalise by), 4 mm inside the belt's neutral line.
     s = simulate()
     omega = spin()
     baseline = s.sel("crown", "A1")[0, 0]  # top of the wheel, far from the patch
@@ -295,7 +297,8 @@ def test_mirroring_the_slip_angle_mirrors_left_and_right(alpha, kappa, load, spe
     s = simulate(n_samples=64, slip_angle_deg=[alpha, -alpha], slip_ratio=kappa, load_N=load, speed_kmh=speed)
     assert s.forces["Fy"].iloc[0] == pytest.approx(-s.forces["Fy"].iloc[1], abs=1e-9)
     # Tolerance: round-off relative to the largest response of the same kind
-    # (a channel that is nearly zero, like crown A2 here, has no scale of its own).
+    # (a channel that is nearly zero, like crown A3 in straight running, has no
+    # scale of its own).
     kind_scale = {k: np.abs(s.sel(None, [r for r in RESPONSES if r.rstrip("123") == k])).max() for k in ("A", "LE", "U")}
     for p in POSITIONS:
         for r in RESPONSES:
@@ -463,3 +466,97 @@ def test_threads_do_not_change_results():
     for bad in (0, 1.5, True):
         with pytest.raises(ConfigError, match="threads"):
             TireModel(threads=bad)
+
+
+# ------------------------------------------------- the liner point's own kinematics
+def _hub_frame_path(s: Signals, position: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Hub-frame (x forward, z up) position of the position's material point and its
+    first and second τ-derivatives, rebuilt from U alone (shape (n, 2, N), m per rad^k).
+
+    U1 = r0 − X·e_r(τ) and U2 = −X·e_t(τ) on the undeformed axes e_r = (−sin τ, −cos τ)
+    (outward) and e_t = (−cos τ, sin τ) (travel), r0 the undeformed liner radius; the
+    displacement D = X − r0 e_r is differentiated spectrally (no smoothing), and
+    (r0 e_r)'' = −r0 e_r.
+    """
+    from placement.tire import POSITION_GEOMETRY
+
+    r0 = {p.name: p.radius_m for p in POSITION_GEOMETRY}[position]
+    tau = s.angle
+    n = tau.size
+    e_r = np.stack([-np.sin(tau), -np.cos(tau)])
+    e_t = np.stack([-np.cos(tau), np.sin(tau)])
+    d = -s.sel(position, "U1")[:, None] * e_r - s.sel(position, "U2")[:, None] * e_t
+    k = np.fft.rfftfreq(n, 1.0 / n)
+    first = 1j * k
+    first[-1] = 0.0  # the Nyquist harmonic of a real signal has no odd derivative
+    spec = np.fft.rfft(d, axis=-1)
+    x = r0 * e_r + d
+    dx = r0 * e_t + np.fft.irfft(spec * first, n=n, axis=-1)
+    d2x = -r0 * e_r + np.fft.irfft(spec * -(k**2), n=n, axis=-1)
+    return x, dx, d2x
+
+
+@settings(max_examples=8, deadline=None)
+@given(
+    kappa=st.floats(-0.2, 0.2),
+    alpha=st.floats(-10.0, 10.0),
+    load=st.floats(2000.0, 8000.0),
+    speed=st.floats(20.0, 150.0),
+    pressure=st.floats(0.18, 0.32),
+)
+def test_accelerations_are_omega_squared_times_the_second_derivative_of_the_same_point(kappa, alpha, load, speed, pressure):
+    # A is Ω² X'' of the very point whose displacement U reports, projected on that
+    # point's own path axes (1: inward normal, 2: against the travel, 3: +y).  Were A
+    # the belt's neutral line and U the liner 4 mm inside it, crown A2 would differ
+    # by ~10³ m/s² at entry and exit.  2048 samples: the smoothed fields are then
+    # band-limited (kernel 3e-6 at Nyquist), so spectral differentiation of X is exact.
+    cond = {"slip_ratio": [kappa, 0.05], "slip_angle_deg": [alpha, 4.0], "load_N": load, "speed_kmh": speed, "pressure_MPa": pressure}
+    s = simulate(n_samples=2048, **cond)
+    omega2 = s.derived["spin_rad_s"].to_numpy()[:, None] ** 2
+    scale = omega2 * s.derived["liner_radius_m"].to_numpy()[:, None]  # Ω²R ≈ baseline A1
+    for p in POSITIONS:
+        _, dx, d2x = _hub_frame_path(s, p)
+        t = dx / np.linalg.norm(dx, axis=1, keepdims=True)
+        inward = np.stack([t[:, 1], -t[:, 0]], axis=1)  # t turned toward the hub
+        expected = {
+            "A1": omega2 * (d2x * inward).sum(axis=1),
+            "A2": -omega2 * (d2x * t).sum(axis=1),
+            "A3": omega2 * np.fft.irfft(np.fft.rfft(s.sel(p, "U3"), axis=-1) * -(np.fft.rfftfreq(2048, 1 / 2048) ** 2), n=2048, axis=-1),
+        }
+        for r, ref in expected.items():
+            np.testing.assert_allclose(s.sel(p, r) / scale, ref / scale, atol=1e-6, err_msg=f"{p} {r}")
+
+
+def test_liner_strain_on_the_belt_is_the_liner_fibre_own_stretch():
+    # LE2 on the belt positions is ln(|X'|/r0) of the same material point whose
+    # U and A are reported (the liner fibre 4–5 mm inside the belt's neutral line).
+    from placement.tire import POSITION_GEOMETRY
+
+    s = simulate(n_samples=2048, slip_ratio=[0.0, 0.06], slip_angle_deg=[0.0, -5.0])
+    for p in POSITION_GEOMETRY:
+        if p.blend < 1.0:
+            continue
+        _, dx, _ = _hub_frame_path(s, p.name)
+        stretch = np.log(np.linalg.norm(dx, axis=1) / p.radius_m)
+        np.testing.assert_allclose(s.sel(p.name, "LE2"), stretch, atol=1e-9, err_msg=p.name)
+
+
+@pytest.mark.parametrize("speed", [60.0, 70.0])
+def test_crown_circumferential_acceleration_peaks_at_entry_and_exit(speed):
+    # The liner point, z = 4 mm inside the belt's neutral line, moves at Ω(R_n − zκR_n)
+    # along its path: slower where the belt curves (outside the patch, most at the
+    # edges), faster on the flat.  Entering the flat it speeds up (A2, positive against
+    # the travel, negative), leaving it slows down (positive): ±1,000–2,000 m/s² at
+    # 60–70 km/h as in-tire tri-axial accelerometers record (PHYSICS.md table).
+    s = simulate(n_samples=1024, speed_kmh=speed)
+    a2 = s.sel("crown", "A2")[0]
+    arc = s.arc_mm(0)
+    a = 1e3 * s.derived["contact_half_length_m"].iloc[0]
+    entry, exit_ = int(np.argmin(np.where(arc < 0, a2, np.inf))), int(np.argmax(np.where(arc > 0, a2, -np.inf)))
+    assert -a2[entry] > 500.0 and a2[exit_] > 500.0
+    assert max(-a2[entry], a2[exit_]) < 3000.0
+    assert a2[exit_] == pytest.approx(-a2[entry], rel=1e-6)  # free rolling: odd in τ
+    # the peaks sit at the patch edges, where the curvature changes fastest
+    assert 0.85 * a < -arc[entry] < 1.1 * a and 0.85 * a < arc[exit_] < 1.1 * a
+    # ... and far from the patch the liner point moves on a circle: A2 ≈ 0
+    assert np.abs(a2[np.abs(arc) > 4 * a]).max() < 0.02 * -a2[entry]
