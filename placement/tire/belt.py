@@ -6,7 +6,8 @@ conditions.
 
 Radial shape (``radial_shape``, ``material_map``)
     PHYSICS.md's first step, made exact in the kinematics.  In the hub frame the
-    liner line of one belt strip (crown or a shoulder) is a polar curve
+    neutral line of one belt strip (crown or a shoulder; the liner sensors sit
+    4–5 mm inside it, :mod:`.responses`) is a polar curve
     ``r(θ) = R − w(θ)``: flat against the road inside the patch
     (``w = R − (R − δ)/cos θ`` for ``|θ| ≤ θ_c``), continued outside by the
     free solution of the belt ring itself, a tensioned beam on the sidewall
@@ -20,7 +21,7 @@ Radial shape (``radial_shape``, ``material_map``)
     ``√(EI/T)`` ≈ 3 cm) and ≈ 10 /m (the string-like decay ``√(T/k_r)``): the
     tail's curvature is largest right at the contact edge and relaxes within a
     few cm, so the crown A1 entry/exit peaks sit ≈ 3 mm outside the edges
-    (peak-to-peak ≈ 1.06·2a at the rated point, 1.03–1.11·2a over 2.5–7 kN,
+    (peak-to-peak ≈ 1.04·2a at the rated point, 1.03–1.10·2a over 2.5–7 kN,
     0.2–0.28 MPa), as measured in intelligent tires (Cheli et al. 2011), at
     ≈ 2.3 Ω²R.  An earlier, independently assumed damped cosine (decay length
     7 cm, wavelength 48 cm) grew in curvature for 4 cm beyond the edge and put
@@ -200,7 +201,7 @@ def radial_shape(
         amplitude ``c`` of the free-ring swelling (m, positive outward);
         ``swell=None`` leaves the swelling out.
     radius : float
-        Undeformed radius R of the strip's liner line, m.
+        Undeformed radius R of the strip's neutral line, m.
     decay, mu2 : float or ndarray, shape (n,)
         Tail outside the patch (see :func:`tail_basis`): mean decay rate λ per
         rad and μ² per rad².
@@ -229,7 +230,7 @@ def _even_shape(
     d = deflection[:, None]
     tc = theta_c[:, None]
     radius, decay, mu2 = (np.reshape(v, (-1, 1)) if np.ndim(v) else v for v in (radius, decay, mu2))
-    h = radius - d  # distance of the flat liner line from the hub
+    h = radius - d  # distance of the flat neutral line from the hub
     clipped = np.minimum(abs_t, tc)
     inv_cos = 1.0 / _f32(np.cos, clipped)
     flat_w = radius - h * inv_cos
@@ -352,8 +353,8 @@ def material_map(
     deflection, theta_c : ndarray, shape (n,)
         δ (m) and half contact angle θ_c (rad) of the strip.
     radius : float or ndarray, shape (n,)
-        Undeformed liner radius R of the strip, m (one per row: several strips
-        can share one call).
+        Undeformed radius R of the strip's neutral line, m (one per row:
+        several strips can share one call).
     decay, mu2 : float or ndarray, shape (n,)
         Tail shape (:func:`tail_basis`), per rad and per rad².
     n_grid : int

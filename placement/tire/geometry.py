@@ -23,10 +23,13 @@ a point at radius ``r`` is ``r·(−sin τ, −cos τ)`` in ``(x, z)``.
 3. lateral, ``+y``: toward the left (``_l``) side.  A positive slip angle gives a
    lateral force toward ``+y``.
 
-Accelerations are projected on the axes of the *deformed* liner (the tangent of
-the point's path), because a glued sensor turns with the surface it sits on.
-Displacements ``U*`` are the difference between the deformed and the undeformed
-rigidly rotating position, projected on the undeformed axes at ``τ``.
+All responses are those of the liner point the sensor is bonded to (on the
+belt, ``bending_offset_m`` inside the belt's neutral line; :mod:`.responses`).
+Accelerations are that point's inertial acceleration projected on the axes of
+the *deformed* liner (the tangent of the point's path), because a glued sensor
+turns with the surface it sits on.  Displacements ``U*`` are the difference
+between the same point's deformed and undeformed rigidly rotating position,
+projected on the undeformed axes at ``τ``.
 
 Transverse positions
 --------------------
@@ -86,7 +89,9 @@ class PositionGeometry:
     bending_offset_m : float
         Distance from the liner surface to the neutral surface of the structure
         it is bonded to (belt package at crown and shoulders, carcass ply in the
-        sidewall), m; the lever of bending strain.
+        sidewall), m; the lever of bending strain, and on the belt the offset of
+        the sensor's material point from the belt's neutral line (whose
+        undeformed radius is ``radius_m + bending_offset_m``).
     """
 
     name: str

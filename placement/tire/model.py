@@ -16,7 +16,10 @@ and signs.  The chain, per condition and vectorised over conditions:
    the local wave that makes entry and exit differ); the lateral shear loads a
    string with relaxation length σ;
 4. responses (:mod:`.responses`): sidewall and rim blend rim and belt motion,
-   plus the bulge; kinematics give A*, U*, LE*.
+   plus the bulge; kinematics of each sensor's own liner point give A*, U*,
+   LE* (on the belt that point sits ``bending_offset_m`` inside the belt's
+   neutral line, which is what the ring of step 3 describes: the ring radius is
+   the liner radius plus that offset, 0.3075 m at the crown).
 
 Static stiffness as the model defines it (:meth:`TireModel.static_stiffness`,
 the tests compare it with the paper's Table 2): the tire stands at the rated

@@ -1,33 +1,93 @@
 """From the belt's deformed state to the 9 responses at the 7 liner positions.
 
 Inputs are, per condition, three belt strips (left shoulder, crown, right
-shoulder; index 0, 1, 2) described on the material grid ``τ`` by their polar
-coordinates in the hub frame (radius ``r_b``, angle ``θ_b = τ + Δ_b``), the
-lateral belt deflection ``y_b`` and the contact indicator ``χ`` of each strip,
-already smoothed and differentiated (:func:`.belt.spectral`).
+shoulder; index 0, 1, 2) described on the material grid ``τ`` by the polar
+coordinates of their *neutral line* in the hub frame (radius ``r_b``, angle
+``θ_b = τ + Δ_b``), the lateral belt deflection ``y_b`` and the contact
+indicator ``χ`` of each strip, already smoothed and differentiated
+(:func:`.belt.derivatives`, a Gaussian kernel of a few mm, then exact spectral
+derivatives up to the third).  A strip's neutral line lies the liner offset
+``z`` (``bending_offset_m``: 4 mm crown, 5 mm shoulders) outside the liner, at
+the undeformed radius ``R_n = R_liner + z`` (:func:`neutral_radius`).
 
-Each position follows its strip by its ``blend`` (:mod:`.geometry`): radius
-``r = r0 − f (R_s − r_b)``, angle ``θ = τ + f Δ_b``, lateral
-``y = f y_b + bulge``, where the bulge of the sidewall, outward on both sides,
-is ``g · c_bulge · (R_s − r_b)`` (an inextensible meridian whose ends approach
+The sensor's material point (PHYSICS.md)
+----------------------------------------
+Every response is that of the liner point the sensor is bonded to.
+
+* On the belt (crown and shoulders, blend 1) the point is
+  ``X = X_n + z n``, the neutral-line point plus ``z`` along the line's inward
+  normal ``n`` in the wheel plane (a rigid fibre across the thin package); its
+  undeformed radius is the liner radius ``r0`` of :mod:`.geometry`.
+* On the sidewall and rim the liner's normal is nearly axial: the point moves
+  in the wheel plane with the ply, ``X`` is the blended line itself (the tilt
+  of the meridian under the bulge, ≈ 0.1 rad × 1.5–3 mm, is neglected).
+
+Each position follows its strip by its ``blend`` f (:mod:`.geometry`): the line
+it follows has radius ``r = R + f (r_b − R_n)`` (``R = r0 + z`` on the belt,
+``r0`` elsewhere), angle ``θ = τ + f Δ_b``, lateral ``y = f y_b + bulge``,
+where the bulge of the sidewall, outward on both sides, is
+``g · c_bulge · (R_n − r_b)`` (an inextensible meridian whose ends approach
 bows out).  The lateral belt shift adds to the left bulge and cancels the right
 one when ``Fy > 0``: the left/right asymmetry.
 
-Kinematics (τ-derivatives, ``'``), with ``L = |dX/dτ| = √(r'² + r²θ'²)``:
+What A and U are (frames of :mod:`.geometry`)
+---------------------------------------------
+The hub frame translates at the constant speed V and does not rotate, so it is
+inertial; the deformed shape is steady in it, and a material point reads it
+along its path at ``τ = Ωt``.
 
-* polar acceleration ``a_r = r'' − rθ'²``, ``a_θ = rθ'' + 2r'θ'``; axis 2 is
-  ``−t`` with the path tangent ``t = (r', rθ')/L``, axis 1 its inward normal, so
-  ``A1 = Ω²(a_θ r' − a_r rθ')/L``, ``A2 = −Ω²(a_r r' + a_θ rθ')/L``,
-  ``A3 = Ω² y''``;
-* ``U1 = r0 − r cos Δ``, ``U2 = −r sin Δ``, ``U3 = y``;
-* curvature of the liner's circumferential line ``κ = A1/(Ω² L²)``;
-  ``LE2 = ln(L/r0) + z (1/r0 − κ)`` (membrane hoop stretch plus bending at the
-  offset ``z`` of the liner from the neutral surface: flattening stretches the
-  inner fibre);
+* ``A = Ω² d²X/dτ²``: the point's inertial acceleration (centripetal part
+  included; no gravity), projected on the point's *own* axes, which turn with
+  the deformed liner: axis 2 is ``−t`` with ``t = X'/|X'|`` the direction of
+  travel along the path, axis 1 the inward normal of the path (toward the hub),
+  axis 3 is ``+y``.  ``A3 = Ω² y''``.  Offset curves share their normals, so
+  the liner's axes are those of the neutral line: ``t = (r', rθ')/L``,
+  ``n = (−rθ', r')/L`` (polar components, ``L = |X_n'|``).
+* ``U = X − X0``: the same point's displacement from its undeformed, rigidly
+  rotating position ``X0 = r0 e_r(τ)``, projected on the *undeformed* axes at
+  τ: ``U1 = r0 − X·e_r(τ)`` (inward deflection; ``δ`` at the crown's contact
+  centre), ``U2 = −X·e_t(τ)`` (forward, against the travel), ``U3 = y``
+  (``e_r`` outward, ``e_t = de_r/dτ`` along the travel).
+* Consistency: ``X = X0 + R(τ) U`` in the hub frame, so A is Ω² times the
+  second derivative of exactly that point (tests rebuild X from U and
+  differentiate it).  In the rotating axes the relation carries the frame
+  terms: with ``u = (U1, U2)``, ``X''·(−e_r) = r0 − U1 + U1'' − 2U2'`` and
+  ``X''·(−e_t) = U2'' − U2 + 2U1'`` (centripetal, Coriolis-like and relative
+  parts); A is that vector turned by the small angle between the deformed and
+  the undeformed tangent.
+
+Kinematics (τ-derivatives ``'``) of the line followed, with ``L = √(r'² + r²θ'²)``:
+
+* polar acceleration ``a_r = r'' − rθ'²``, ``a_θ = rθ'' + 2r'θ'``;
+  ``X_n''·n = (a_θ r' − a_r rθ')/L``, ``X_n''·t = (a_r r' + a_θ rθ')/L``; the
+  turning rate per unit τ ``κL = (X_n''·n)/L`` (1 on the undeformed circle);
+* on the belt, Frenet's ``n' = −κL t``, ``t' = κL n`` give
+  ``X'' = X_n'' − z ((κL)' t + (κL)² n)`` with
+  ``(κL)' = (X_n'''·n)/L − 2 κL (X_n''·t)/L`` and the polar jerk
+  ``X_n''' = (r''' − 3r'θ'² − 3rθ'θ'', rθ''' + 3r'θ'' + 3r''θ' − rθ'³)``, so
+  ``A1 = Ω² (X_n''·n − z (κL)²)``, ``A2 = −Ω² (X_n''·t − z (κL)')``.  The
+  liner point runs at ``|X'| = L − z κL``: slower than the neutral line where
+  the belt curves (most at the patch edges, where κL ≈ 2.3), faster on the
+  flat.  Entering the patch it speeds up (A2 < 0: axis 2 points against the
+  travel), leaving it slows down (A2 > 0): at the rated point, free rolling,
+  crown A2 peaks at ∓1,195 m/s² (60 km/h) and ∓1,627 m/s² (70 km/h) at
+  ≈ 0.96 a, where the curvature drops to the flat's zero over the smoothing
+  length; far from the patch the point moves on a circle and A2 ≈ 0.  The
+  neutral line alone gives A2 ≈ 0 in free rolling (inextensible: L constant).
+  The peak height scales as z Ω² Δ(κL)/Δτ, i.e. with the liner offset and
+  inversely with the smoothing length (3 mm).
+* U on the belt: ``X = P e_r(θ) + Q e_θ(θ)``, ``P = r − z rθ'/L``,
+  ``Q = z r'/L``; ``U1 = r0 − P cos φ + Q sin φ``, ``U2 = −(P sin φ + Q cos φ)``,
+  ``φ = f Δ_b`` (off the belt ``P = r``, ``Q = 0``);
+* ``LE2``: on the belt the liner fibre's own logarithmic hoop strain,
+  ``ln(|X'|/r0) = ln((L − z κL)/r0)`` (flattening stretches the inner fibre);
+  on the sidewall and rim the membrane stretch ``ln(L/r0)`` plus the ply's
+  bending ``z (1/r0 − κ)`` with ``κ = κL/L`` (as before the liner point's
+  kinematics were introduced);
 * ``LE3``: meridional bending: at the crown the transverse flattening of the
   tread (crown radius ``R_t``) over the patch, ``+z χ/R_t``; at the shoulders the
   opposite bend, ``−z χ/R_t``; on the sidewall and rim the bulge's change of
-  meridional curvature ``−z (π/ℓ_sw)² g c_bulge (R_s − r_b)`` (more bow, inner
+  meridional curvature ``−z (π/ℓ_sw)² g c_bulge (R_n − r_b)`` (more bow, inner
   fibre shorter);
 * ``LE1 = −(LE2 + LE3)`` (incompressible rubber, logarithmic strain).
 
@@ -44,7 +104,7 @@ and its *maximum* at the contact centre; this model gives the mirror image
   the middle and more curved at the edges, for any monotone blend.  Its radial
   acceleration ``Ω²L²κ`` must dip at the centre and peak at the edges.
 * The bulge is lateral.  It enters the radial axis only through the tilt of
-  the liner meridian, ``g·(R_s − r_b)·(π/ℓ)·|cos(π·blend)|`` ≈ 0.1 rad at the
+  the liner meridian, ``g·(R_n − r_b)·(π/ℓ)·|cos(π·blend)|`` ≈ 0.1 rad at the
   centre, which projects the bulge's lateral acceleration (≈ 560 m/s² at 70
   km/h, the ``A3`` signal) onto A1 by ≈ ±50 m/s², against a ≈ 700 m/s² dip: it
   does not dominate.  It would dominate only if "radial" meant the liner's
