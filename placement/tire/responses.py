@@ -127,7 +127,6 @@ and its *maximum* at the contact centre; this model gives the mirror image
 
 from __future__ import annotations
 
-import functools
 from typing import Any
 
 import numpy as np
@@ -181,37 +180,9 @@ def neutral_radius(liner_radius_m: np.ndarray) -> np.ndarray:
     return np.asarray(liner_radius_m, dtype=float) + _Z_BELT
 
 
-@functools.lru_cache(maxsize=8)
-def _factors(
-    n_cond: int, n_grid: int, dtype: str, bulge_gain: float, meridian_length_m: float, crown_radius_m: float
-) -> dict[str, np.ndarray]:
-    """The per-position constants spread to full (n, 7, N) arrays (belt ones to (n, 3, N)), read-only.
-
-    numpy multiplies two contiguous arrays about 2.5× faster than an array by a
-    (1, 7, 1) factor (whose inner loops are 7n short rows), and the constants
-    depend only on the block shape and three model parameters, so they are
-    built once and cached.
-    """
-    gain = bulge_gain * _BULGE
-    crown_bend = np.where(_IS_CROWN, 1.0, np.where(_IS_SHOULDER, -1.0, 0.0)) / crown_radius_m
-    off_belt_z = np.where(_ON_BELT, 0.0, _Z)
-    rows = {
-        "f": _BLEND,
-        "r0": _R0,
-        "path_radius": _R0 + _Z_PATH,
-        "side_bulge": _SIDE * gain,
-        "z_bend": _Z * crown_bend,
-        "z_meridian": _Z * (np.pi / meridian_length_m) ** 2 * gain,
-        "inv_r0": 1.0 / _R0,
-        "bend_r0": off_belt_z / _R0,
-        "bend_z": -off_belt_z,
-    }
-    out = {k: np.broadcast_to(np.asarray(v, dtype=dtype)[None, :, None], (n_cond, len(v), n_grid)).copy() for k, v in rows.items()}
-    out["z_belt"] = np.broadcast_to(np.asarray(_Z_BELT, dtype=dtype)[None, :, None], (n_cond, _Z_BELT.size, n_grid)).copy()
-    out["belt_radius"] = np.ascontiguousarray(out["path_radius"][:, BELT_POSITIONS])
-    for a in out.values():
-        a.setflags(write=False)
-    return out
+def _column(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """Per-position constants as a (7, 1, 1) factor of the position-major work arrays."""
+    return np.asarray(values, dtype=dtype)[:, None, None]
 
 
 def position_responses(
@@ -248,51 +219,59 @@ def position_responses(
     idx = {name: i for i, name in enumerate(RESPONSES)}
     belt = BELT_POSITIONS
 
+    # The work arrays are position-major, (7, n, N): a (7, 1, 1) factor then
+    # multiplies one long contiguous row per position, and the belt positions
+    # are one contiguous block (a condition-major (n, 7, N) layout makes both
+    # strided and costs about a third more time here).
     def gather(field: np.ndarray) -> np.ndarray:
-        # Fancy indexing copies (the result is the caller's to overwrite); measured
-        # faster than broadcasting each strip into its positions.
-        return field[:, STRIP_OF_POSITION].astype(dt, copy=False)
+        # Fancy indexing copies: the result is the caller's to overwrite.
+        return np.asarray(field, dtype=dt).transpose(1, 0, 2)[STRIP_OF_POSITION]
+
+    def strips(field: np.ndarray) -> np.ndarray:
+        return np.asarray(field, dtype=dt).transpose(1, 0, 2)
 
     def view(name: str) -> np.ndarray:
-        return out[:, :, idx[name]]
+        return out[:, :, idx[name]].transpose(1, 0, 2)
 
-    # Every line below is one pass over an n × 7 × N array (n × 3 × N for the
+    def col(values: np.ndarray) -> np.ndarray:
+        return _column(values, dt)
+
+    # Every line below is one pass over a 7 × n × N array (3 × n × N for the
     # belt positions): this stage dominates the run time, so the formulas are
     # arranged for few passes, with the position constants (blend f, bulge,
-    # offsets) folded into (1, 7, 1) factors.
-    k = _factors(
-        out.shape[0],
-        out.shape[-1],
-        dt.name,
-        float(model.sidewall_bulge_gain),
-        float(model.sidewall_meridian_length_m),
-        float(model.crown_transverse_radius_m),
-    )
-    f, r0, z_belt = k["f"], k["r0"], k["z_belt"]
-    # Ω² spread to a full array once: three products by it then run contiguous.
-    omega2 = np.empty_like(f)
-    omega2[...] = (spin**2).astype(dt)[:, None, None]
-    yb, d2yb = (np.asarray(a, dtype=dt)[:, None, :] for a in (y[0], y[2]))
+    # offsets) folded into (7, 1, 1) factors.
+    bulge_gain = model.sidewall_bulge_gain * _BULGE
+    f = col(_BLEND)
+    r0 = col(_R0)
+    z_belt = col(_Z_BELT)
+    side_bulge = col(_SIDE * bulge_gain)
+    crown_bend = np.where(_IS_CROWN, 1.0, np.where(_IS_SHOULDER, -1.0, 0.0)) / model.crown_transverse_radius_m
+    z_bend = col(_Z * crown_bend)
+    z_meridian = col(_Z * (np.pi / model.sidewall_meridian_length_m) ** 2 * bulge_gain)
+    n_grid = out.shape[-1]
+    # Ω² as a (1, n, N) row: a (1, n, 1) factor would make n × 7 short inner loops.
+    omega2 = np.repeat((spin**2).astype(dt), n_grid).reshape(1, -1, n_grid)
+    yb, d2yb = (np.asarray(a, dtype=dt)[None] for a in (y[0], y[2]))
 
-    # r_b − R_n ≤ 0 near the patch: minus the approach of belt edge and bead, m.
+    # dr = r_b − R_n ≤ 0 near the patch: minus the approach of belt edge and bead, m.
+    dr = gather(r[0])
     # Lateral: blended belt shift plus the outward bulge (sign −side: left is +y),
     # U3 = f y_b − side·g·(R_n − r_b), A3 = Ω² (f y_b'' − side·g·(R_n − r_b)'').
-    dr = gather(r[0])
-    u3 = np.multiply(dr, k["side_bulge"], out=view("U3"))
-    u3 += yb * f
+    u3 = np.multiply(yb, f, out=view("U3"))
+    u3 += dr * side_bulge
     d2 = gather(r[2])
-    a3 = np.multiply(d2, k["side_bulge"])
+    a3 = np.multiply(d2, side_bulge)
     a3 += d2yb * f
     np.multiply(a3, omega2, out=view("A3"))
     # LE3 = z (bend·χ − (π/ℓ)² g (R_n − r_b)).
-    le3 = np.multiply(gather(chi), k["z_bend"], out=view("LE3"))
-    le3 += np.multiply(dr, k["z_meridian"], out=a3)
+    le3 = np.multiply(dr, z_meridian, out=a3)
+    le3 += gather(chi) * z_bend
 
     # The line each point follows (the belt's neutral line on the belt, the point
     # itself on the sidewall and rim): r = R + f (r_b − R_n), θ = τ + f Δ_b with
     # the undeformed radius R = r0 + z_path.
     rad = np.multiply(dr, f, out=dr)
-    rad += k["path_radius"]
+    rad += col(_R0 + _Z_PATH)
     d2rad = np.multiply(d2, f, out=d2)
     drad = gather(r[1])
     drad *= f
@@ -301,6 +280,10 @@ def position_responses(
     dth += 1.0
     d2th = gather(delta[2])
     d2th *= f
+    # Belt positions follow their strip with f = 1; keep what the generic passes
+    # below overwrite.
+    b_dth = dth[belt].copy()
+    b_d2th = d2th[belt].copy()
 
     vt = rad * dth  # tangential speed per unit τ
     length = drad * drad
@@ -327,56 +310,50 @@ def position_responses(
     # The liner point on the belt, X = X_n + z n.  With n' = −κL t and t' = κL n,
     # X'' = X_n'' − z ((κL)' t + (κL)² n) and (κL)' = (X_n'''·n)/L − 2 κL (X_n''·t)/L;
     # the polar jerk X_n''' = (r''' − 3r'θ'² − 3rθ'θ'', rθ''' + 3r'θ'' + 3r''θ' − rθ'³)
-    # gives L (X_n'''·n) = r'(rθ''' + 3r'θ'' + 3r''θ' + 2rθ'³) − rθ'(r''' − 3rθ'θ'').
-    # The belt positions follow their strip (f = 1), so their rows are the strips'
-    # own, copied contiguous (a strided slice costs about twice as much per pass).
-    b_rad = np.add(r[0], k["belt_radius"], dtype=dt)
-    b_drad = np.array(r[1], dtype=dt)
-    b_d2rad = np.array(r[2], dtype=dt)
-    b_dth = np.add(delta[1], 1.0, dtype=dt)
-    b_d2th = np.array(delta[2], dtype=dt)
-    b_inv = inv_length[:, belt].copy()
-    b_turn = turn[:, belt].copy()
-    b_vt = b_rad * b_dth
+    # gives L² (X_n'''·n) = r'(rθ''' + 3r'θ'' + 3r''θ' + 2rθ'³) − rθ'(r''' − 3rθ'θ'').
+    b_rad, b_drad, b_d2rad, b_vt, b_inv, b_turn = rad[belt], drad[belt], d2rad[belt], vt[belt], inv_length[belt], turn[belt]
     z_inv = b_inv * z_belt
     jerk = b_drad * b_d2th
-    jerk += np.multiply(b_d2rad, b_dth, out=b_d2rad)
-    w = np.multiply(b_vt, b_dth, out=b_d2rad)
+    w = b_d2rad * b_dth
+    jerk += w
+    np.multiply(b_vt, b_dth, out=w)
     w *= b_dth
     jerk *= 1.5
     jerk += w
     jerk *= 2.0
-    jerk += np.multiply(b_rad, delta[3], out=w)
+    jerk += np.multiply(b_rad, strips(delta[3]), out=w)
     jerk *= b_drad
     np.multiply(b_dth, b_d2th, out=w)
     w *= b_rad
     w *= -3.0
-    w += r[3]
+    w += strips(r[3])
     w *= b_vt
     jerk -= w  # L² (X_n'''·n)
     # z (κL)' = (z/L) (L (X_n'''·n)/L − 2 κL (X_n''·t)).
     jerk *= b_inv
-    np.multiply(b_turn, along[:, belt], out=w)
+    np.multiply(b_turn, along[belt], out=w)
     w *= 2.0
     jerk -= w
     jerk *= z_inv
-    along[:, belt] -= jerk
+    along[belt] -= jerk
     np.multiply(b_turn, z_belt, out=w)  # z κL
-    length[:, belt] -= w  # the liner's |X'| = L − z κL
+    length[belt] -= w  # the liner's |X'| = L − z κL
     w *= b_turn
-    normal[:, belt] -= w
+    normal[belt] -= w
     np.multiply(normal, omega2, out=view("A1"))
     along *= omega2
     np.negative(along, out=view("A2"))
 
     # LE2: on the belt the liner fibre's own stretch, ln(|X'|/r0); on the sidewall
     # and rim ln(L/r0) plus the ply's bending z (1/r0 − κ), κ = κL/L.
-    hoop = np.multiply(length, k["inv_r0"], out=length)
+    off_belt_z = np.where(_ON_BELT, 0.0, _Z)
+    hoop = np.multiply(length, col(1.0 / _R0), out=length)
     np.log(hoop, out=hoop)  # float32 keeps ~1e-7 of strain
-    hoop += k["bend_r0"]
+    hoop += col(off_belt_z / _R0)
     turn *= inv_length
-    turn *= k["bend_z"]
+    turn *= col(-off_belt_z)
     le2 = np.add(hoop, turn, out=view("LE2"))
+    np.copyto(view("LE3"), le3)
     np.add(le2, le3, out=hoop)
     np.negative(hoop, out=view("LE1"))
 
@@ -387,14 +364,14 @@ def position_responses(
     phi *= f
     cos_phi = np.cos(phi, out=inv_length)
     sin_phi = np.sin(phi, out=phi)
+    q = np.multiply(b_drad, z_inv, out=b_drad)  # Q (r' is no longer needed)
     b_vt *= z_inv
-    rad[:, belt] -= b_vt
-    q = np.multiply(b_drad, z_inv, out=b_drad)
-    q_sin = np.multiply(q, sin_phi[:, belt], out=w)
-    q *= cos_phi[:, belt]
+    b_rad -= b_vt  # P
+    np.multiply(q, sin_phi[belt], out=w)
+    q *= cos_phi[belt]
     cos_phi *= rad
+    cos_phi[belt] -= w
     np.subtract(r0, cos_phi, out=view("U1"))
     sin_phi *= rad
+    sin_phi[belt] += q
     np.negative(sin_phi, out=view("U2"))
-    out[:, belt, idx["U1"]] += q_sin
-    out[:, belt, idx["U2"]] -= q
