@@ -13,18 +13,30 @@ and the peak traced memory (``tracemalloc``; numpy reports its buffers to it)
 and peak RSS for ``--n-memory`` conditions, against the size of the returned
 float32 array.
 
+``--against PATH`` adds an A/B against another checkout of the package (e.g.
+``/work/main``, loaded under another name in the same process): both models
+simulate the same conditions in alternation and the best CPU time of each
+gives the ratio, which survives a busy machine better than wall-clock times
+from two runs.
+
 Run: ``python benchmarks/bench_tire.py`` (about a minute), or
-``python benchmarks/bench_tire.py --n 500 --n-memory 0`` for a quick look.
+``python benchmarks/bench_tire.py --n 500 --n-memory 0`` for a quick look, or
+``python benchmarks/bench_tire.py --n 400 --n-memory 0 --against /work/main``.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
+import importlib.util
 import os
+import sys
 import resource
 import time
 import tracemalloc
+from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -44,6 +56,32 @@ def conditions(n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     }
 
 
+def load_checkout(root: str, name: str = "placement_baseline") -> type:
+    """``TireModel`` of another checkout's ``placement`` package, imported as ``name``.
+
+    The package uses relative imports only, so it loads beside this one.
+    """
+    package = Path(root) / "placement"
+    spec = importlib.util.spec_from_file_location(name, package / "__init__.py", submodule_search_locations=[str(package)])
+    if spec is None or spec.loader is None:
+        raise SystemExit(f"--against: no placement package under {root}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return importlib.import_module(f"{name}.tire").TireModel
+
+
+def interleaved_cpu(fns: dict[str, Callable[[], object]], repeats: int) -> dict[str, float]:
+    """Best process CPU time of each function, run in alternation, s."""
+    best = {k: float("inf") for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            t = time.process_time()
+            fn()
+            best[k] = min(best[k], time.process_time() - t)
+    return best
+
+
 def best_of(repeats: int, fn) -> float:
     times = []
     for _ in range(repeats):
@@ -60,6 +98,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--n-memory", type=int, default=10_000, help="conditions for the memory run (0 skips it)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--against", default=None, help="another checkout (folder holding placement/) for a same-process A/B")
+    parser.add_argument("--ab-repeats", type=int, default=20, help="alternations of the A/B")
     args = parser.parse_args(argv)
 
     rng = np.random.default_rng(args.seed)
@@ -89,6 +129,21 @@ def main(argv: list[str] | None = None) -> int:
     with open("/proc/loadavg") if os.path.exists("/proc/loadavg") else contextlib.nullcontext(None) as f:
         if f is not None:
             print(f"load average (1, 5, 15 min): {' '.join(f.read().split()[:3])}  (the machine is shared: compare ratios)")
+
+    if args.against:
+        baseline = load_checkout(args.against)()
+        baseline.simulate({k: v[:10] for k, v in cond.items()}, n_samples=args.n_samples)
+        best = interleaved_cpu(
+            {
+                "baseline": lambda: baseline.simulate(cond, n_samples=args.n_samples),
+                "this": lambda: model.simulate(cond, n_samples=args.n_samples),
+            },
+            args.ab_repeats,
+        )
+        print(f"\nA/B against {args.against} (best CPU time of {args.ab_repeats} alternations, {args.n} conditions)")
+        for k, t in best.items():
+            print(f"{k:<40}{t:>10.3f}{args.n / t:>15.0f}")
+        print(f"this / baseline conditions/s = {best['baseline'] / best['this']:.3f}")
 
     if args.n_memory > 0:
         cond = conditions(args.n_memory, rng)
