@@ -180,11 +180,6 @@ def neutral_radius(liner_radius_m: np.ndarray) -> np.ndarray:
     return np.asarray(liner_radius_m, dtype=float) + _Z_BELT
 
 
-def _column(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
-    """Per-position constants as a (7, 1, 1) factor of the position-major work arrays."""
-    return np.asarray(values, dtype=dtype)[:, None, None]
-
-
 def position_responses(
     model: Any,
     r: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
@@ -234,7 +229,8 @@ def position_responses(
         return out[:, :, idx[name]].transpose(1, 0, 2)
 
     def col(values: np.ndarray) -> np.ndarray:
-        return _column(values, dt)
+        # Per-position constants as a (7, 1, 1) factor (or (3, 1, 1) on the belt).
+        return np.asarray(values, dtype=dt)[:, None, None]
 
     # Every line below is one pass over a 7 × n × N array (3 × n × N for the
     # belt positions): this stage dominates the run time, so the formulas are
