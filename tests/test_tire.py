@@ -126,6 +126,9 @@ def test_bad_call_options_raise_config_error():
         MODEL.simulate({}, dtype=np.int32)
     with pytest.raises(ConfigError, match="TireModel.contact_length_m"):
         TireModel(contact_length_m=-0.1)
+    # the belt's neutral line, 4 mm outside the crown liner, must fit in the tire
+    with pytest.raises(ConfigError, match="TireModel.liner_radius_m: the belt's neutral line"):
+        TireModel(liner_radius_m=0.314)
 
 
 # ------------------------------------------------------- calibration targets

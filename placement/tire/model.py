@@ -71,7 +71,9 @@ class TireModel:
     outer_radius_m : float
         Unloaded outer radius R0: 406.4/2 mm rim + 112.75 mm section height (ETRTO).
     liner_radius_m : float
-        Liner radius under the crown Rb (R0 less ≈ 13 mm of tread and belt), PHYSICS.md.
+        Liner radius under the crown Rb (R0 less ≈ 13 mm of tread and belt), PHYSICS.md;
+        the crown sensors' material points sit there, and the belt's neutral line
+        (the ring below) 4 mm further out (:func:`.responses.neutral_radius`).
     shoulder_radius_m : float
         Liner radius at the shoulders (:mod:`.geometry` table).
     tread_width_m : float
@@ -97,7 +99,8 @@ class TireModel:
     belt_bending_stiffness_Nm2 : float
         EI of the belt ring; order of passenger-tire ring models (Gong 1993), assumed.
     belt_width_m : float
-        Belt width b_belt in the pretension T = p·b_belt·Rb (assumed 160 mm for a 205 tire).
+        Belt width b_belt in the pretension T = p·b_belt·R_n, R_n the crown's neutral radius
+        (assumed 160 mm for a 205 tire).
     belt_radial_foundation_N_per_m2 : float
         k_r, sidewall radial support per unit circumference (ring-model order
         of magnitude, assumed: 1 MN/m²).  It sets the slow decay ``√(T/k_r)`` ≈
@@ -220,8 +223,11 @@ class TireModel:
                 raise ConfigError(f"TireModel.{name}: must be a positive integer, got {getattr(self, name)!r}")
         if self.smoothing_m < 0:
             raise ConfigError(f"TireModel.smoothing_m: must be >= 0, got {self.smoothing_m!r}")
-        if not self.liner_radius_m < self.outer_radius_m:
-            raise ConfigError("TireModel.liner_radius_m: must be smaller than outer_radius_m")
+        if not self._belt_radius_m < self.outer_radius_m:
+            raise ConfigError(
+                "TireModel.liner_radius_m: the belt's neutral line (liner radius + "
+                f"{1e3 * (self._belt_radius_m - self.liner_radius_m):.0f} mm) must lie inside outer_radius_m"
+            )
 
     # ---------------------------------------------------------------- cheap parts
     @property
@@ -446,7 +452,7 @@ class TireModel:
 
         With ``belt_tail_from_ring`` (default) the tail is the belt ring's own
         free solution, ``EI w'''' − T w'' + k_r w = 0`` in arc length with the
-        inflation pretension ``T = p·b_belt·R_b``: its decaying roots
+        inflation pretension ``T = p·b_belt·R_n``: its decaying roots
         ``s₁ s₂ = √(k_r/EI)``, ``(s₁ + s₂)² = T/EI + 2√(k_r/EI)`` give
         ``λ = (s₁ + s₂)/2`` and ``μ² = (T/EI − 2√(k_r/EI))/4`` (see
         :func:`.belt.tail_basis`); otherwise the assumed damped wave
