@@ -75,7 +75,9 @@ Kinematics (τ-derivatives ``'``) of the line followed, with ``L = √(r'² + r�
   length; far from the patch the point moves on a circle and A2 ≈ 0.  The
   neutral line alone gives A2 ≈ 0 in free rolling (inextensible: L constant).
   The peak height scales as z Ω² Δ(κL)/Δτ, i.e. with the liner offset and
-  inversely with the smoothing length (3 mm).
+  inversely with the smoothing length ``TireModel.smoothing_m`` (at 70 km/h:
+  2,484 m/s² with 2 mm, 1,627 with the default 3 mm, 943 with 5 mm; crown A1
+  moves by under 10 %).
 * U on the belt: ``X = P e_r(θ) + Q e_θ(θ)``, ``P = r − z rθ'/L``,
   ``Q = z r'/L``; ``U1 = r0 − P cos φ + Q sin φ``, ``U2 = −(P sin φ + Q cos φ)``,
   ``φ = f Δ_b`` (off the belt ``P = r``, ``Q = 0``);
