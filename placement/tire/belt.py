@@ -6,7 +6,8 @@ conditions.
 
 Radial shape (``radial_shape``, ``material_map``)
     PHYSICS.md's first step, made exact in the kinematics.  In the hub frame the
-    liner line of one belt strip (crown or a shoulder) is a polar curve
+    neutral line of one belt strip (crown or a shoulder; the liner sensors sit
+    4–5 mm inside it, :mod:`.responses`) is a polar curve
     ``r(θ) = R − w(θ)``: flat against the road inside the patch
     (``w = R − (R − δ)/cos θ`` for ``|θ| ≤ θ_c``), continued outside by the
     free solution of the belt ring itself, a tensioned beam on the sidewall
@@ -20,7 +21,7 @@ Radial shape (``radial_shape``, ``material_map``)
     ``√(EI/T)`` ≈ 3 cm) and ≈ 10 /m (the string-like decay ``√(T/k_r)``): the
     tail's curvature is largest right at the contact edge and relaxes within a
     few cm, so the crown A1 entry/exit peaks sit ≈ 3 mm outside the edges
-    (peak-to-peak ≈ 1.06·2a at the rated point, 1.03–1.11·2a over 2.5–7 kN,
+    (peak-to-peak ≈ 1.04·2a at the rated point, 1.03–1.10·2a over 2.5–7 kN,
     0.2–0.28 MPa), as measured in intelligent tires (Cheli et al. 2011), at
     ≈ 2.3 Ω²R.  An earlier, independently assumed damped cosine (decay length
     7 cm, wavelength 48 cm) grew in curvature for 4 cm beyond the edge and put
@@ -78,24 +79,26 @@ __all__ = [
 
 
 @functools.lru_cache(maxsize=16)
-def _kernels(n: int, dtype: str, smoothing_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Smoothing kernel and the same times ``ik`` and ``−k²`` for an n-point rfft.
+def _kernels(n: int, dtype: str, smoothing_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Smoothing kernel and the same times ``ik``, ``−k²`` and ``−ik³`` for an n-point rfft.
 
     Condition-independent, cached per (n, dtype, smoothing angle); read-only.
     The Nyquist harmonic of a real signal has no well-defined odd derivative, so
-    the first-derivative multiplier is 0 there for even n.
+    the odd-derivative multipliers are 0 there for even n.
     """
     real = np.dtype(dtype).type
     harmonic = np.arange(n // 2 + 1, dtype=real)
     kernel = np.exp(-0.5 * (harmonic * real(smoothing_rad)) ** 2).astype(real)
     complex_type = np.result_type(real, np.complex64)
     d1 = (1j * harmonic * kernel).astype(complex_type)
+    d3 = (-1j * harmonic**3 * kernel).astype(complex_type)
     if n % 2 == 0:
         d1[-1] = 0.0
+        d3[-1] = 0.0
     d2 = (-(harmonic**2) * kernel).astype(real)
-    for a in (kernel, d1, d2):
+    for a in (kernel, d1, d2, d3):
         a.setflags(write=False)
-    return kernel, d1, d2
+    return kernel, d1, d2, d3
 
 
 def spectral(field: np.ndarray, radius_m: float, smoothing_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -120,7 +123,7 @@ def spectral(field: np.ndarray, radius_m: float, smoothing_m: float) -> tuple[np
     n = field.shape[-1]
     spec = sfft.rfft(field, axis=-1)  # single precision in, single precision out
     real = "float32" if field.dtype == np.float32 else "float64"
-    kernel, d1, d2 = _kernels(n, real, float(smoothing_m / radius_m))
+    kernel, d1, d2, _ = _kernels(n, real, float(smoothing_m / radius_m))
     f = sfft.irfft(spec * kernel, n=n, axis=-1)
     df = sfft.irfft(spec * d1, n=n, axis=-1)
     d2f = sfft.irfft(spec * d2, n=n, axis=-1)
@@ -134,27 +137,32 @@ def derivatives(
     *,
     first: slice | list[int],
     second: slice | list[int],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    third: slice | list[int],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`spectral` for fields of shape (n, k, N), with derivatives only of some rows.
 
     One rfft of all rows; the smoothed value of every row, the first derivative
-    of the rows ``first`` and the second of the rows ``second`` (the others are
-    not needed downstream, and each skipped row saves an inverse transform).
+    of the rows ``first``, the second of the rows ``second`` and the third of
+    the rows ``third`` (the others are not needed downstream, and each skipped
+    row saves an inverse transform).
 
     Returns
     -------
     f : ndarray, shape (n, k, N)
     df : ndarray, shape (n, len(first), N)
     d2f : ndarray, shape (n, len(second), N)
+    d3f : ndarray, shape (n, len(third), N)
+        Per rad, rad², rad³.
     """
     n = field.shape[-1]
     spec = sfft.rfft(field, axis=-1)
     real = "float32" if field.dtype == np.float32 else "float64"
-    kernel, d1, d2 = _kernels(n, real, float(smoothing_m / radius_m))
+    kernel, d1, d2, d3 = _kernels(n, real, float(smoothing_m / radius_m))
     f = sfft.irfft(spec * kernel, n=n, axis=-1)
     df = sfft.irfft(spec[:, first] * d1, n=n, axis=-1)
     d2f = sfft.irfft(spec[:, second] * d2, n=n, axis=-1)
-    return f, df, d2f
+    d3f = sfft.irfft(spec[:, third] * d3, n=n, axis=-1)
+    return f, df, d2f, d3f
 
 
 def _f32(fn: np.ufunc, x: np.ndarray) -> np.ndarray:
@@ -193,7 +201,7 @@ def radial_shape(
         amplitude ``c`` of the free-ring swelling (m, positive outward);
         ``swell=None`` leaves the swelling out.
     radius : float
-        Undeformed radius R of the strip's liner line, m.
+        Undeformed radius R of the strip's neutral line, m.
     decay, mu2 : float or ndarray, shape (n,)
         Tail outside the patch (see :func:`tail_basis`): mean decay rate λ per
         rad and μ² per rad².
@@ -222,7 +230,7 @@ def _even_shape(
     d = deflection[:, None]
     tc = theta_c[:, None]
     radius, decay, mu2 = (np.reshape(v, (-1, 1)) if np.ndim(v) else v for v in (radius, decay, mu2))
-    h = radius - d  # distance of the flat liner line from the hub
+    h = radius - d  # distance of the flat neutral line from the hub
     clipped = np.minimum(abs_t, tc)
     inv_cos = 1.0 / _f32(np.cos, clipped)
     flat_w = radius - h * inv_cos
@@ -345,8 +353,8 @@ def material_map(
     deflection, theta_c : ndarray, shape (n,)
         δ (m) and half contact angle θ_c (rad) of the strip.
     radius : float or ndarray, shape (n,)
-        Undeformed liner radius R of the strip, m (one per row: several strips
-        can share one call).
+        Undeformed radius R of the strip's neutral line, m (one per row:
+        several strips can share one call).
     decay, mu2 : float or ndarray, shape (n,)
         Tail shape (:func:`tail_basis`), per rad and per rad².
     n_grid : int
