@@ -106,6 +106,7 @@ def test_dataset_source_resolves_relative_path_and_checks_channels(tmp_path: Pat
         "data": {"source": "dataset", "path": "data/rig.npz"},
         "space": {"positions": ["crown"], "types": ["accelerometer"], "axes": {"accelerometer": ["1", "3", "13"]}},
         "baselines": {"one": {"crown": ["A1"]}},
+        "sensitivity": {"source": "model"},
     }
     config = load_config(write(tmp_path, good))
     assert Path(config.data.path) == (tmp_path / "data" / "rig.npz").resolve()

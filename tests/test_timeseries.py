@@ -237,9 +237,10 @@ def test_without_encoder_passages_from_crown_a1(log: SyntheticLog) -> None:
     got = _read(log.frame.drop(columns="encoder_deg"), encoder=None)
     assert got.signals.meta["angle_origin"]["method"] == "passages"
     assert got.n_revolutions.tolist() == EXPECTED_REVOLUTIONS_PASSAGES
-    # Measured: max 1.7 % of p2p (crown A2 at the exit under 5 % slip, where the dip's
-    # midpoint is ≈ 3e-4 rad off the contact centre), RMS 0.13 %.
-    assert _excess_over_shift(got.signals.values, log.truth, log.peak_to_peak, share=0.005, shift_rad=5e-4) < 0
+    # Measured with the liner-point tire model: max 1.9 % of p2p (the sharp crown A2
+    # edge peaks, where the A1 dip's midpoint is a few 1e-4 rad off the contact
+    # centre), RMS 0.16 %; the origin bound is 7e-4 rad (0.04°).
+    assert _excess_over_shift(got.signals.values, log.truth, log.peak_to_peak, share=0.005, shift_rad=7e-4) < 0
     assert _relative_errors(got.signals.values, log.truth.values, log.peak_to_peak)[1] < 0.005
     np.testing.assert_allclose(got.signals.derived["spin_rad_s"], log.truth.derived["spin_rad_s"], rtol=2e-4)
     np.testing.assert_allclose(got.signals.forces[list(FORCES)], log.truth.forces[list(FORCES)], atol=5.0)
