@@ -104,6 +104,8 @@ def _run_import(args: argparse.Namespace) -> int:
             print(f"placement import: note: {str(note.message).splitlines()[0]}", file=sys.stderr)
         else:
             warnings.showwarning(note.message, note.category, note.filename, note.lineno)
+    for note in _optional_column_notes(args.conditions):
+        print(f"placement import: note: {note}", file=sys.stderr)
     try:
         path = signals.save(args.output)
     except OSError as exc:
@@ -113,6 +115,26 @@ def _run_import(args: argparse.Namespace) -> int:
         f"{signals.n_samples} samples per revolution"
     )
     return 0
+
+
+#: What an optional conditions column changes when it is absent (docs/data-format.md).
+_OPTIONAL_NOTES: dict[str, str] = {
+    "spin_rad_s": "no spin_rad_s: the wheel spin is taken from speed_kmh and slip_ratio with the nominal rolling radius "
+    "(sensor noise levels and the Ω²R-normalised features use it)",
+    "contact_half_length_m": "no contact_half_length_m: not needed (features cut their windows from each curve's own contact "
+    "edges); only the labelled oracle mode (features: {windows: oracle}) reads it, and the sensitivity map then uses the rated length",
+}
+
+
+def _optional_column_notes(conditions_csv: str) -> list[str]:
+    """A note per optional conditions column the export lacks, saying what that changes."""
+    import pandas as pd
+
+    try:
+        header = set(pd.read_csv(conditions_csv, nrows=0).columns)
+    except (OSError, ValueError):
+        return []  # the import itself has read the file; nothing to add
+    return [text for column, text in _OPTIONAL_NOTES.items() if column not in header]
 
 
 class _WriteError(PlacementError):

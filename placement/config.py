@@ -26,6 +26,7 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal, Mapping, Union
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
@@ -726,6 +727,11 @@ def _check_data(config: StudyConfig) -> None:
             raise ConfigError(
                 f"space: the dataset {_key(data.path, 80)} lacks channel {missing[0][0]}.{missing[0][1]} "
                 f"({len(missing)} missing in all); restrict space.positions, space.types or space.axes to what it carries"
+            )
+        if config.features.windows == "oracle" and not np.isfinite(signals.derived["contact_half_length_m"].to_numpy(dtype=float)).all():
+            raise ConfigError(
+                "features.windows: oracle needs the true contact length of every condition (contact_half_length_m), "
+                "which the dataset lacks; use windows: estimated (the default) or rated"
             )
         lacking = [f for f in config.targets if not signals.forces[f].notna().all()]
         if lacking:

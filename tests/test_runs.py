@@ -179,3 +179,37 @@ def test_design_command_writes_the_tables(tmp_path):
         assert run_main([str(study), "--design-only"]) == 0
     assert (tmp_path / "res" / "runs" / "mdrm_runs.csv").is_file()
     assert load_config(study).name == "roundtrip"
+
+
+def test_oracle_windows_need_the_true_contact_length(tmp_path):
+    signals = TireModel().simulate(pd.DataFrame([{c: v for c, v in zip(CONDITION_COLUMNS, (0.02, 1.0, 4000.0, 0.24, 60.0, 0.8))}] * 6), n_samples=128)
+    import dataclasses
+
+    derived = signals.derived.copy()
+    derived["contact_half_length_m"] = np.nan
+    path = dataclasses.replace(signals, derived=derived).save(tmp_path / "no_lengths.npz")
+    raw = {
+        "name": "oracle_on_export",
+        "data": {"source": "dataset", "path": str(path)},
+        "sensitivity": {"source": "model", "selection": "none"},
+        "features": {"windows": "oracle"},
+        "space": {"positions": ["crown"], "types": ["accelerometer"]},
+        "baselines": {"one": {"crown": ["A1"]}},
+    }
+    with pytest.raises(ConfigError, match=r"^features.windows: oracle needs the true contact length"):
+        parse_config(raw)
+    parse_config({**raw, "features": {"windows": "estimated"}})
+
+
+def test_import_notes_what_missing_optional_columns_change(tmp_path):
+    signals = TireModel().simulate(pd.DataFrame([{c: v for c, v in zip(CONDITION_COLUMNS, (0.02, 1.0, 4000.0, 0.24, 60.0, 0.8))}] * 3), n_samples=128)
+    sig_csv, cond_csv = tmp_path / "s.csv", tmp_path / "c.csv"
+    signals.to_long_csv(sig_csv, cond_csv)
+    table = pd.read_csv(cond_csv).drop(columns=["contact_half_length_m", "deflection_m", "rolling_radius_m", "spin_rad_s"])
+    table.to_csv(cond_csv, index=False)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        assert cli_main(["import", str(sig_csv), str(cond_csv), "-o", str(tmp_path / "d.npz"), "--no-progress"]) == 0
+    text = err.getvalue()
+    assert "no spin_rad_s: the wheel spin is taken from speed_kmh and slip_ratio" in text
+    assert "no contact_half_length_m: not needed" in text
