@@ -93,6 +93,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--schemes", nargs="+", default=["holdout", "kfold3", "kfold5", "kfold5x2"], choices=list(SCHEMES))
     parser.add_argument("--fronts", action="store_true", help="also print each scheme's front")
     args = parser.parse_args(argv)
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
     t0 = time.perf_counter()
     rows = [run_scheme(args.study, s, args.trials) for s in args.schemes]
     base = rows[0]["search_s"]
