@@ -367,8 +367,14 @@ def make_sampler(
     seed: int,
     n_trials: int,
     population_size: int | None = None,
+    space: SearchSpace | None = None,
+    catalog: SensorCatalog | None = None,
 ) -> optuna.samplers.BaseSampler:
-    """A seeded sampler: ``nsga2`` (default), ``tpe``, ``random`` or ``gp``.
+    """A seeded sampler: ``nsga2`` (default), ``tpe``, ``random``, ``gp`` or ``local``.
+
+    ``local`` is :class:`placement.moves.LocalSearchSampler` (greedy cost-efficiency
+    path, then Pareto local search by sparse moves); it orders its moves by the
+    costs of ``catalog`` and reads ``space`` from the study's trials when not given.
 
     Raises
     ------
@@ -389,7 +395,11 @@ def make_sampler(
         except ImportError:
             raise ConfigError("search.sampler: 'gp' needs PyTorch; pip install torch, or use nsga2/tpe/random") from None
         return optuna.samplers.GPSampler(seed=seed, n_startup_trials=10)
-    raise ConfigError(f"search.sampler: unknown {name!r}; use nsga2, tpe, random or gp")
+    if name == "local":
+        from .moves import LocalSearchSampler
+
+        return LocalSearchSampler(space, catalog, seed=seed)
+    raise ConfigError(f"search.sampler: unknown {name!r}; use nsga2, tpe, random, gp or local")
 
 
 # ------------------------------------------------------------------------- storage
@@ -647,6 +657,8 @@ def run_search(
         seed=int(np.random.SeedSequence(config.seed).generate_state(1)[0]),
         n_trials=config.search.n_trials,
         population_size=config.search.population_size,
+        space=space,
+        catalog=objective.catalog,
     )
     study, created = open_study(config, space, storage, sampler=sampler, fresh=fresh)
     enqueued: list[str] = []

@@ -1,0 +1,627 @@
+"""Sparse moves over sensor sets and a Pareto local-search sampler built on them.
+
+Why a sampler of its own
+    The flat encoding (:class:`placement.search.SearchSpace`) gives every
+    (position, type) cell a count; a uniformly drawn vector fills most cells, so
+    NSGA-II, TPE and random search spend their trials on sets costing hundreds of
+    euro and meet the cheap end of the cost–error front only by luck.  Good sets
+    are sparse, and a good set's neighbours (one sensor or one axis more, less or
+    elsewhere) are the natural candidates for the next one.
+
+Moves (:func:`neighbours`)
+    ``add``          a new sensor reading one axis in an empty cell;
+    ``remove``       drop one placement;
+    ``add_axis``     one more axis on a placement;
+    ``remove_axis``  one axis less;
+    ``swap_axis``    one axis read instead of another;
+    ``count+1``/``count-1``  one sensor more or less around the circumference;
+    ``move``         a placement moved to another position (same type, axes, count);
+    ``retype``       a placement's position and axes kept, another sensor type.
+    Every neighbour lies inside the space (allowed cell, axis subset and count) and
+    neighbours are returned in increasing cost, so a search that walks them in
+    order reaches the cheap end first.
+
+The sampler (:class:`LocalSearchSampler`, ``search.sampler: local``)
+    1. *Greedy cost-efficiency path*: from the empty set, evaluate every forward
+       move (``add``, ``add_axis``, ``count+1``) of the current set, cheapest
+       first, then step to the one with the largest drop of log10 MRE per euro;
+       stop when no move lowers the error.  Its first step is every single-sensor
+       set of the space.
+    2. *Pareto local search*: pick a member of the current non-dominated feasible
+       set of completed trials, weighted toward the cheap end and toward members
+       with many untried neighbours, and propose its cheapest untried neighbour.
+    3. A random sparse set (one to three sensors) when no front member has an
+       untried neighbour.
+    Its state is the study's trials (``config_key`` user attribute, parameters of
+    running trials, a proposal system attribute), never process memory apart
+    from caches, so it works on any storage and with several worker processes
+    sharing one study.  Randomness comes from ``(seed, trial.number)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Iterable, Iterator, Mapping, Sequence
+
+import numpy as np
+import optuna
+from optuna.distributions import BaseDistribution, CategoricalDistribution, IntDistribution
+from optuna.samplers import BaseSampler, RandomSampler
+from optuna.trial import FrozenTrial, TrialState
+
+from .names import POSITIONS
+from .sensors import Placement, SensorCatalog, SensorSet
+
+__all__ = [
+    "Move",
+    "Neighbour",
+    "FORWARD_KINDS",
+    "BACKWARD_KINDS",
+    "neighbours",
+    "forward_neighbours",
+    "backward_neighbours",
+    "single_sensor_sets",
+    "random_sparse_set",
+    "efficiency",
+    "non_dominated_mask",
+    "GreedyState",
+    "greedy_forward_state",
+    "LocalSearchSampler",
+    "PROPOSAL_ATTR",
+    "EMPTY_MRE_PCT",
+]
+
+#: Moves that add a channel or a sensor (the greedy forward step).
+FORWARD_KINDS: tuple[str, ...] = ("add", "add_axis", "count+1")
+#: Moves that remove a channel or a sensor (the backward step).
+BACKWARD_KINDS: tuple[str, ...] = ("remove", "remove_axis", "count-1")
+
+#: System attribute holding the sampler's proposal (read by other workers before it is evaluated).
+PROPOSAL_ATTR = "local_search:proposal"
+
+#: The error charged to the empty set when the greedy path takes its first step, in %:
+#: an estimator that knows nothing is about 100 % off, and only the ranking of the
+#: first step's candidates depends on it (``log10(100) - log10(mre)`` per euro).
+EMPTY_MRE_PCT = 100.0
+
+
+# ------------------------------------------------------------------------------ moves
+
+
+@dataclass(frozen=True)
+class Move:
+    """One elementary change of a sensor set.
+
+    Parameters
+    ----------
+    kind : str
+        One of ``add, remove, add_axis, remove_axis, swap_axis, count+1, count-1,
+        move, retype``.
+    position : str
+        The position the move acts on (for ``move``: the origin).
+    sensor : str
+        The sensor type the move acts on (for ``retype``: the original type).
+    detail : str
+        What changes, e.g. ``"axes 1->13"``, ``"to crown"``.
+    """
+
+    kind: str
+    position: str
+    sensor: str
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class Neighbour:
+    """A sensor set one move away from another, with its cost in euro."""
+
+    move: Move
+    sensor_set: SensorSet
+    cost: float
+
+
+def _axes_text(axes: Iterable[int]) -> str:
+    return "".join(str(a) for a in sorted(axes))
+
+
+def _replace(sensor_set: SensorSet, old: Placement | None, new: Placement | None) -> SensorSet:
+    """The set with ``old`` dropped and ``new`` added (either may be None)."""
+    kept = [p for p in sensor_set if p != old]
+    if new is not None:
+        kept.append(new)
+    return SensorSet(tuple(kept))
+
+
+def _single_axis_options(space: Any, sensor: str) -> list[str]:
+    """Axis subsets an ``add`` may use: the single axes allowed, else the smallest subsets allowed.
+
+    A space that allows only multi-axis subsets of a type (e.g. ``"13"`` alone)
+    would otherwise have no way to add that type.
+    """
+    options = list(space.axes[sensor])
+    singles = [a for a in options if len(a) == 1]
+    if singles:
+        return singles
+    smallest = min(len(a) for a in options)
+    return [a for a in options if len(a) == smallest]
+
+
+def _raw_moves(sensor_set: SensorSet, space: Any) -> Iterator[tuple[Move, SensorSet]]:
+    """Every one-move change of ``sensor_set`` that stays in ``space`` (may repeat sets)."""
+    occupied = {(p.position, p.sensor): p for p in sensor_set}
+    # add: one new sensor reading one axis in an empty cell
+    for position, sensor in space.cells:
+        if (position, sensor) in occupied:
+            continue
+        for axes in _single_axis_options(space, sensor):
+            yield Move("add", position, sensor, f"axes {axes}"), _replace(sensor_set, None, Placement(position, sensor, tuple(int(a) for a in axes), 1))
+    for pl in sensor_set:
+        allowed = set(space.axes[pl.sensor])
+        here = set(pl.axes)
+        # remove: never to the empty set, which has no error to compare with
+        if len(sensor_set) > 1:
+            yield Move("remove", pl.position, pl.sensor), _replace(sensor_set, pl, None)
+        for a in (1, 2, 3):
+            if a not in here:
+                grown = _axes_text(here | {a})
+                if grown in allowed:
+                    yield Move("add_axis", pl.position, pl.sensor, f"axes {_axes_text(here)}->{grown}"), _replace(
+                        sensor_set, pl, Placement(pl.position, pl.sensor, tuple(int(c) for c in grown), pl.count)
+                    )
+            elif len(here) > 1:
+                shrunk = _axes_text(here - {a})
+                if shrunk in allowed:
+                    yield Move("remove_axis", pl.position, pl.sensor, f"axes {_axes_text(here)}->{shrunk}"), _replace(
+                        sensor_set, pl, Placement(pl.position, pl.sensor, tuple(int(c) for c in shrunk), pl.count)
+                    )
+        for a in here:
+            for b in (1, 2, 3):
+                if b in here:
+                    continue
+                swapped = _axes_text((here - {a}) | {b})
+                if swapped in allowed:
+                    yield Move("swap_axis", pl.position, pl.sensor, f"axes {_axes_text(here)}->{swapped}"), _replace(
+                        sensor_set, pl, Placement(pl.position, pl.sensor, tuple(int(c) for c in swapped), pl.count)
+                    )
+        if pl.count < space.max_count[pl.position]:
+            yield Move("count+1", pl.position, pl.sensor, f"x{pl.count}->x{pl.count + 1}"), _replace(
+                sensor_set, pl, Placement(pl.position, pl.sensor, pl.axes, pl.count + 1)
+            )
+        if pl.count > 1:
+            yield Move("count-1", pl.position, pl.sensor, f"x{pl.count}->x{pl.count - 1}"), _replace(
+                sensor_set, pl, Placement(pl.position, pl.sensor, pl.axes, pl.count - 1)
+            )
+        axes = _axes_text(pl.axes)
+        for position in POSITIONS:
+            if position == pl.position or (position, pl.sensor) not in space.cells or (position, pl.sensor) in occupied:
+                continue
+            if pl.count <= space.max_count[position]:
+                yield Move("move", pl.position, pl.sensor, f"to {position}"), _replace(sensor_set, pl, Placement(position, pl.sensor, pl.axes, pl.count))
+        for sensor in sorted({t for p, t in space.cells if p == pl.position}):
+            if sensor == pl.sensor or (pl.position, sensor) in occupied or axes not in space.axes[sensor]:
+                continue
+            yield Move("retype", pl.position, pl.sensor, f"to {sensor}"), _replace(sensor_set, pl, Placement(pl.position, sensor, pl.axes, pl.count))
+
+
+def neighbours(
+    sensor_set: SensorSet,
+    space: Any,
+    catalog: SensorCatalog,
+    *,
+    kinds: Sequence[str] | None = None,
+) -> list[Neighbour]:
+    """The distinct sets one move away from ``sensor_set``, cheapest first.
+
+    Parameters
+    ----------
+    sensor_set : SensorSet
+        The origin; may be empty (then only ``add`` applies).
+    space : placement.search.SearchSpace
+        Cells, axis subsets and count limits every neighbour respects.
+    catalog : SensorCatalog
+        For the costs that order the neighbours.
+    kinds : sequence of str, optional
+        Restrict to these move kinds (e.g. :data:`FORWARD_KINDS`).
+
+    Returns
+    -------
+    list of Neighbour
+        Sorted by (cost, config key); each set appears once, with the first
+        move that produced it; the origin itself never appears.
+    """
+    seen = {sensor_set.key}
+    out: list[Neighbour] = []
+    for move, s in _raw_moves(sensor_set, space):
+        if kinds is not None and move.kind not in kinds:
+            continue
+        if s.key in seen:
+            continue
+        seen.add(s.key)
+        out.append(Neighbour(move, s, s.cost(catalog)))
+    out.sort(key=lambda n: (n.cost, n.sensor_set.key))
+    return out
+
+
+def forward_neighbours(sensor_set: SensorSet, space: Any, catalog: SensorCatalog) -> list[Neighbour]:
+    """Neighbours by ``add``, ``add_axis`` and ``count+1`` (one channel or sensor more), cheapest first."""
+    return neighbours(sensor_set, space, catalog, kinds=FORWARD_KINDS)
+
+
+def backward_neighbours(sensor_set: SensorSet, space: Any, catalog: SensorCatalog) -> list[Neighbour]:
+    """Neighbours by ``remove``, ``remove_axis`` and ``count-1`` (one channel or sensor less), cheapest first."""
+    return neighbours(sensor_set, space, catalog, kinds=BACKWARD_KINDS)
+
+
+def single_sensor_sets(space: Any, catalog: SensorCatalog) -> list[SensorSet]:
+    """Every set of one sensor reading one axis (the greedy path's first step), cheapest first."""
+    return [n.sensor_set for n in forward_neighbours(SensorSet(()), space, catalog)]
+
+
+def random_sparse_set(space: Any, rng: np.random.Generator, *, max_placements: int = 3) -> SensorSet:
+    """A random set of 1 to ``max_placements`` placements with random allowed axes, count 1.
+
+    Parameters
+    ----------
+    space : placement.search.SearchSpace
+    rng : numpy.random.Generator
+    max_placements : int
+        Upper bound on the number of occupied cells (clipped to the space's).
+    """
+    n_cells = len(space.cells)
+    k = int(rng.integers(1, min(max_placements, n_cells) + 1))
+    cells = [space.cells[i] for i in rng.choice(n_cells, size=k, replace=False)]
+    placements = []
+    for position, sensor in cells:
+        options = space.axes[sensor]
+        axes = options[int(rng.integers(len(options)))]
+        placements.append(Placement(position, sensor, tuple(int(a) for a in axes), 1))
+    return SensorSet(tuple(placements))
+
+
+# ------------------------------------------------------------------ fronts and greedy
+
+
+def non_dominated_mask(points: np.ndarray) -> np.ndarray:
+    """Rows of ``points`` (all objectives minimised) that no other row dominates; duplicates kept once.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, m)
+        Finite objective vectors.
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
+    p = np.asarray(points, dtype=float).reshape(len(points), -1)
+    keep = np.ones(len(p), dtype=bool)
+    for i in range(len(p)):
+        if not keep[i]:
+            continue
+        dominated = np.all(p <= p[i], axis=1) & np.any(p < p[i], axis=1)
+        if dominated.any():
+            keep[i] = False
+            continue
+        # an exact duplicate of an earlier kept row adds nothing
+        same = np.all(p == p[i], axis=1)
+        same[: i + 1] = False
+        keep[same] = False
+    return keep
+
+
+def efficiency(mre_from: float, cost_from: float, mre_to: float, cost_to: float) -> float:
+    """Drop of log10(MRE %) per euro from one set to a dearer one (negative: worse).
+
+    The log makes a step from 20 % to 10 % worth as much as one from 2 % to 1 %,
+    as on the hypervolume's error axis.  NaN or non-positive errors give -inf.
+    """
+    if not (math.isfinite(mre_from) and math.isfinite(mre_to) and mre_from > 0 and mre_to > 0):
+        return -math.inf
+    return (math.log10(mre_from) - math.log10(mre_to)) / max(cost_to - cost_from, 1e-9)
+
+
+@dataclass(frozen=True)
+class GreedyState:
+    """Where the greedy cost-efficiency path stands, given what has been evaluated.
+
+    Attributes
+    ----------
+    path : tuple of SensorSet
+        The sets the path stepped to so far (the first is a single sensor).
+    proposal : SensorSet or None
+        The cheapest forward neighbour of the path's last set (or of the empty set)
+        not evaluated and not pending; None when the step is complete.
+    waiting : bool
+        The current step has candidates still pending in other trials.
+    finished : bool
+        No forward move of the last set lowers the error: the path has ended.
+    """
+
+    path: tuple[SensorSet, ...]
+    proposal: SensorSet | None
+    waiting: bool
+    finished: bool
+
+
+def greedy_forward_state(
+    scores: Mapping[str, float],
+    space: Any,
+    catalog: SensorCatalog,
+    *,
+    pending: Iterable[str] = (),
+    max_steps: int = 10_000,
+) -> GreedyState:
+    """Replay the greedy forward path on the evaluated sets and say what it needs next.
+
+    Parameters
+    ----------
+    scores : mapping config key → MRE %
+        Every evaluated set (NaN or inf for a failed or infeasible one).
+    space : placement.search.SearchSpace
+    catalog : SensorCatalog
+    pending : iterable of str
+        Keys proposed to trials that have not finished (other workers).
+    max_steps : int
+        Safety bound on the path length.
+
+    Returns
+    -------
+    GreedyState
+    """
+    waiting_keys = set(pending)
+    current = SensorSet(())
+    current_mre, current_cost = EMPTY_MRE_PCT, 0.0
+    path: list[SensorSet] = []
+    for _ in range(max_steps):
+        candidates = forward_neighbours(current, space, catalog)
+        untried = [n for n in candidates if n.sensor_set.key not in scores and n.sensor_set.key not in waiting_keys]
+        if untried:
+            return GreedyState(tuple(path), untried[0].sensor_set, False, False)
+        if any(n.sensor_set.key not in scores for n in candidates):
+            return GreedyState(tuple(path), None, True, False)
+        best, best_gain = None, 0.0
+        for n in candidates:  # cheapest first, so ties go to the cheaper set
+            gain = efficiency(current_mre, current_cost, scores[n.sensor_set.key], n.cost)
+            if gain > best_gain:
+                best, best_gain = n, gain
+        if best is None:
+            return GreedyState(tuple(path), None, False, True)
+        current, current_mre, current_cost = best.sensor_set, scores[best.sensor_set.key], best.cost
+        path.append(current)
+    return GreedyState(tuple(path), None, False, True)
+
+
+# ------------------------------------------------------------------------- the sampler
+
+
+@dataclass
+class _Seen:
+    """What the study's trials say: evaluated sets, their objective values, pending proposals."""
+
+    scores: dict[str, float]  # key → combined MRE % (inf when failed or infeasible)
+    values: dict[str, tuple[float, ...]]  # key → objective values of complete feasible trials
+    sets: dict[str, SensorSet]
+    pending: dict[str, int]  # key → lowest unfinished trial number holding it
+
+
+def _space_from_distributions(distributions: Mapping[str, BaseDistribution]) -> Any:
+    """A :class:`placement.search.SearchSpace` read back from a trial's flat parameters."""
+    from .search import SearchSpace
+
+    cells, max_count, axes = [], {}, {}
+    for name, dist in distributions.items():
+        if not name.startswith("n_") or not isinstance(dist, IntDistribution):
+            continue
+        rest = name[2:]
+        position = next((p for p in POSITIONS if rest.startswith(p + "_")), None)
+        if position is None:
+            continue
+        sensor = rest[len(position) + 1 :]
+        ax = distributions.get(f"axes_{position}_{sensor}")
+        if not isinstance(ax, CategoricalDistribution):
+            continue
+        cells.append((position, sensor))
+        max_count[position] = max(max_count.get(position, 0), int(dist.high))
+        axes[sensor] = tuple(str(c) for c in ax.choices)
+    cells.sort(key=lambda c: (POSITIONS.index(c[0]), c[1]))
+    return SearchSpace(cells=tuple(cells), max_count=max_count, axes=axes) if cells else None
+
+
+class LocalSearchSampler(BaseSampler):
+    """Greedy cost-efficiency path, then Pareto local search by sparse moves (see the module docstring).
+
+    Parameters
+    ----------
+    space : placement.search.SearchSpace, optional
+        The flat encoding; read from the study's first trial with parameters when
+        not given (e.g. by a worker that builds the sampler before any trial).
+    catalog : SensorCatalog, optional
+        Costs that order the moves; the default catalog when not given.
+    seed : int, optional
+        With the trial number, seeds the choice of front member and the random
+        fallback, so one study's proposals do not depend on the process.
+    greedy : bool
+        Walk the greedy path first (default); False starts with the local search
+        from the single-sensor sets.
+    cheap_bias : float
+        Weight ``1 / (1 + rank) ** cheap_bias`` of the front member at cost rank
+        ``rank`` (0 = cheapest): larger values favour the cheap end more.
+    max_random_tries : int
+        Draws of the random fallback before giving up on an untried set.
+    """
+
+    def __init__(
+        self,
+        space: Any = None,
+        catalog: SensorCatalog | None = None,
+        *,
+        seed: int | None = None,
+        greedy: bool = True,
+        cheap_bias: float = 0.5,
+        max_random_tries: int = 200,
+    ) -> None:
+        self._space = space
+        self._catalog = catalog or SensorCatalog()
+        self._seed = 0 if seed is None else int(seed)
+        self._greedy = bool(greedy)
+        self._cheap_bias = float(cheap_bias)
+        self._max_random_tries = int(max_random_tries)
+        self._independent = RandomSampler(seed=seed)
+        # caches only: decoded finished trials never change
+        self._decoded: dict[int, tuple[str, SensorSet] | None] = {}
+        self._neighbour_cache: dict[str, list[Neighbour]] = {}
+
+    # ---------------------------------------------------------------- optuna API
+    def reseed_rng(self) -> None:
+        # proposals are seeded by (seed, trial number); only the independent fallback has a stream
+        self._independent.reseed_rng()
+
+    def infer_relative_search_space(self, study: optuna.Study, trial: FrozenTrial) -> dict[str, BaseDistribution]:
+        space = self._resolve_space(study)
+        return {} if space is None else dict(space.distributions())
+
+    def sample_relative(self, study: optuna.Study, trial: FrozenTrial, search_space: dict[str, BaseDistribution]) -> dict[str, Any]:
+        space = self._resolve_space(study)
+        if space is None or not search_space:
+            return {}
+        excluded: set[str] = set()
+        for _ in range(8):
+            seen = self._read(study, space, exclude_trial=trial.number)
+            proposal = self._propose(seen, space, trial.number, excluded)
+            study._storage.set_trial_system_attr(trial._trial_id, PROPOSAL_ATTR, proposal.key)
+            # Another worker may have chosen the same set meanwhile: the lower trial
+            # number keeps it, this one proposes again (each reads after its own write).
+            rival = self._rival(study, proposal.key, trial.number)
+            if not rival:
+                return space.encode(proposal)
+            excluded.add(proposal.key)
+        return space.encode(proposal)
+
+    def sample_independent(self, study: optuna.Study, trial: FrozenTrial, param_name: str, param_distribution: BaseDistribution) -> Any:
+        return self._independent.sample_independent(study, trial, param_name, param_distribution)
+
+    # ------------------------------------------------------------------ reading
+    def _resolve_space(self, study: optuna.Study) -> Any:
+        if self._space is None:
+            for t in study.get_trials(deepcopy=False):
+                if t.distributions:
+                    self._space = _space_from_distributions(t.distributions)
+                    if self._space is not None:
+                        break
+        return self._space
+
+    def _decode(self, trial: FrozenTrial, space: Any) -> tuple[str, SensorSet] | None:
+        """The trial's set: its ``config_key`` attribute's set, decoded from its parameters."""
+        if not all(name in trial.params for name in space.distributions()):
+            return None
+        try:
+            s = space.decode(trial.params)
+        except Exception:  # parameters from another encoding: not ours to interpret
+            return None
+        return s.key, s
+
+    def _read(self, study: optuna.Study, space: Any, *, exclude_trial: int) -> _Seen:
+        from .search import ATTR_FEASIBLE, ATTR_KEY
+
+        seen = _Seen({}, {}, {}, {})
+        for t in study.get_trials(deepcopy=False):
+            if t.number == exclude_trial:
+                continue
+            finished = t.state in (TrialState.COMPLETE, TrialState.FAIL)
+            if finished:
+                if t.number not in self._decoded:
+                    self._decoded[t.number] = self._decode(t, space)
+                decoded = self._decoded[t.number]
+            else:
+                decoded = self._decode(t, space)
+            key = t.user_attrs.get(ATTR_KEY) or (decoded[0] if decoded else None)
+            if key is None and not finished:
+                key = t.system_attrs.get(PROPOSAL_ATTR)
+            if key is None:
+                continue
+            if decoded is not None and decoded[0] == key:
+                seen.sets.setdefault(key, decoded[1])
+            if not finished:
+                if t.state in (TrialState.RUNNING, TrialState.WAITING):
+                    seen.pending[key] = min(seen.pending.get(key, t.number), t.number)
+                continue
+            feasible = t.state == TrialState.COMPLETE and t.values is not None and bool(t.user_attrs.get(ATTR_FEASIBLE, True))
+            feasible = feasible and all(c <= 0 for c in t.constraints)
+            mre = _combined_mre(t) if feasible else math.inf
+            if key not in seen.scores or mre < seen.scores[key]:
+                seen.scores[key] = mre
+            if feasible and t.values is not None and all(math.isfinite(v) for v in t.values):
+                seen.values.setdefault(key, tuple(float(v) for v in t.values))
+        for key in seen.scores:
+            seen.pending.pop(key, None)
+        return seen
+
+    def _rival(self, study: optuna.Study, key: str, number: int) -> bool:
+        """Whether an unfinished trial with a lower number holds the same proposal."""
+        for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
+            if t.number < number and t.system_attrs.get(PROPOSAL_ATTR) == key:
+                return True
+        return False
+
+    # ---------------------------------------------------------------- proposing
+    def _neighbours(self, s: SensorSet, space: Any) -> list[Neighbour]:
+        out = self._neighbour_cache.get(s.key)
+        if out is None:
+            out = neighbours(s, space, self._catalog)
+            self._neighbour_cache[s.key] = out
+        return out
+
+    def _propose(self, seen: _Seen, space: Any, number: int, excluded: set[str]) -> SensorSet:
+        taken = set(seen.scores) | set(seen.pending) | excluded
+        rng = np.random.default_rng([self._seed, number])
+        if self._greedy:
+            state = greedy_forward_state(seen.scores, space, self._catalog, pending=taken - set(seen.scores))
+            if state.proposal is not None:
+                return state.proposal
+        else:
+            for s in single_sensor_sets(space, self._catalog):
+                if s.key not in taken:
+                    return s
+        proposal = self._pareto_step(seen, space, taken, rng)
+        if proposal is not None:
+            return proposal
+        for _ in range(self._max_random_tries):
+            s = random_sparse_set(space, rng)
+            if s.key not in taken:
+                return s
+        return random_sparse_set(space, rng)
+
+    def _pareto_step(self, seen: _Seen, space: Any, taken: set[str], rng: np.random.Generator) -> SensorSet | None:
+        """The cheapest untried neighbour of a front member picked by cost rank and untried share."""
+        keys = [k for k in seen.values if k in seen.sets]
+        if not keys:
+            return None
+        remaining = list(keys)
+        # peel fronts until one has a member with untried neighbours (the first usually has)
+        while remaining:
+            pts = np.array([seen.values[k] for k in remaining])
+            mask = non_dominated_mask(pts)
+            front = sorted((k for k, m in zip(remaining, mask) if m), key=lambda k: (seen.values[k], k))
+            options, weights = [], []
+            for rank, k in enumerate(front):
+                near = self._neighbours(seen.sets[k], space)
+                untried = [n.sensor_set for n in near if n.sensor_set.key not in taken]
+                if untried:
+                    options.append(untried[0])
+                    weights.append(len(untried) / len(near) / (1.0 + rank) ** self._cheap_bias)
+            if options:
+                w = np.asarray(weights)
+                return options[int(rng.choice(len(options), p=w / w.sum()))]
+            remaining = [k for k, m in zip(remaining, mask) if not m]
+        return None
+
+
+def _combined_mre(trial: FrozenTrial) -> float:
+    """The combined MRE % of a complete trial: its ``mre`` attribute, else the mean of its error objectives."""
+    m = trial.user_attrs.get("mre")
+    if m is not None and math.isfinite(float(m)):
+        return float(m)
+    if trial.values is not None and len(trial.values) > 1:
+        return float(np.mean(trial.values[1:]))
+    return math.inf
