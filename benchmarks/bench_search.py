@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib.util
 import json
 import sys
 import tempfile
@@ -188,8 +189,8 @@ def parse_sampler_spec(spec: str) -> tuple[str, dict[str, float]]:
         Unknown sampler or option, or a bad value.
     """
     name, _, rest = spec.partition(":")
-    if name not in ("nsga2", "tpe", "random", "gp"):
-        raise ConfigError(f"--samplers: unknown sampler {name!r} in {spec!r}; use nsga2, tpe, random or gp")
+    if name not in ("nsga2", "tpe", "random", "gp", "local"):
+        raise ConfigError(f"--samplers: unknown sampler {name!r} in {spec!r}; use nsga2, tpe, random, gp or local")
     options: dict[str, float] = {}
     for item in filter(None, rest.split(",")):
         key, eq, value = item.partition("=")
@@ -420,8 +421,10 @@ def budget_dependent(spec: str) -> bool:
     return name == "nsga2" and "pop" not in options
 
 
-def main(argv: list[str] | None = None) -> int:
+def main_reduced(argv: list[str] | None = None) -> int:
+    """The exhaustive small-space mode (``--landscape reduced``)."""
     p = argparse.ArgumentParser(
+        prog="bench_search.py --landscape reduced",
         description=__doc__.splitlines()[0],
         epilog="Tables go to stdout, progress to stderr. The method (space, reference point, error axis) is described at the top of benchmarks/bench_search.py.",
     )
@@ -431,8 +434,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="search.objectives: 'combined' (cost, mean MRE; 2-D hypervolume) or 'per_force' (cost, MRE per force; 3-D); default: the study's")
     p.add_argument("--seeds", type=int, default=3, help="searches per sampler and budget (default: %(default)s)")
     p.add_argument("--budgets", type=int, nargs="+", default=[100, 200, 400], help="trial counts at which the front is measured (default: %(default)s)")
-    p.add_argument("--samplers", nargs="+", default=["nsga2", "tpe", "random"],
-                   help="sampler specs: nsga2, tpe, random, gp, or nsga2:pop=N,mut=P,cx=P,swap=P (default: %(default)s); 'random' is the baseline of the ratios")
+    p.add_argument("--samplers", nargs="+", default=["local", "nsga2", "tpe", "random"],
+                   help="sampler specs: local, nsga2, tpe, random, gp, or nsga2:pop=N,mut=P,cx=P,swap=P (default: %(default)s); 'random' is the baseline of the ratios")
     p.add_argument("--table", type=Path, default=None, help="cache file of the exhaustive scores (default: in the temp folder, named by the settings' fingerprint)")
     p.add_argument("--rescore", action="store_true", help="score the space again even if the cache exists")
     p.add_argument("--no-storage", action="store_true", help="skip the SQLite storage timing")
@@ -549,6 +552,423 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\ntarget (log axes): NSGA-II >= 95 % within {n_max} trials: {'met' if ok95 else 'NOT met'} ({100 * m[-1]:.1f} %); "
               f"ahead of random at every budget: {'yes' if ahead else 'NO'}")
     return 0
+
+
+
+# ============================================================ the full landscape (default mode)
+#
+# The study's own space (studies/default.yaml: 7 positions x 3 types x 7 axis subsets x count 0-2,
+# about 5e24 sets) cannot be enumerated, so the reference is the best-known front: the
+# non-dominated union, in (cost, validated MRE), of every set any method evaluated.  Every
+# evaluation goes through one table (cost, pool MRE, validated MRE per set) cached under the temp
+# folder by config fingerprint, so methods and reruns share evaluations; the evaluator is
+# deterministic per set (common random numbers), so a cached row is what evaluating again returns.
+
+#: Methods of the full mode, in run order; the deterministic ones run once.
+FULL_METHODS: tuple[str, ...] = ("greedy", "greedy_fb", "qr", "ccqr", "local", "nsga2", "random", "tpe")
+DETERMINISTIC: frozenset[str] = frozenset({"greedy", "greedy_fb", "qr", "ccqr"})
+#: Cost caps (euro) of the "best validated MRE at or under" columns.
+COST_CAPS: tuple[float, ...] = (50.0, 100.0, 200.0)
+#: The error reference of the full mode's hypervolume, in %: a set no better than this adds nothing.
+FULL_REF_MRE_PCT = 100.0
+
+
+class EvaluationTable:
+    """Every evaluated set's (cost, pool MRE, validated MRE), appended to a CSV as it is scored.
+
+    Parameters
+    ----------
+    path : Path
+        The CSV (created with a header when missing); one line per set.
+    evaluator : callable () -> Evaluator
+        Builds the study's evaluator on first need (a cached table needs none).
+    targets : sequence of str
+        Force names of the per-target columns.
+    """
+
+    COLUMNS = ("config_key", "cost", "mre", "mre_validation")
+
+    def __init__(self, path: Path, evaluator: Any, targets: Sequence[str]) -> None:
+        self.path = path
+        self._make = evaluator
+        self._evaluator: Any = None
+        self.targets = tuple(targets)
+        self.columns = list(self.COLUMNS) + [f"mre_{t}" for t in self.targets] + [f"mre_validation_{t}" for t in self.targets]
+        self.rows: dict[str, dict[str, float]] = {}
+        self.n_new = 0
+        self.seconds = 0.0
+        if path.is_file():
+            for r in pd.read_csv(path).to_dict("records"):
+                self.rows[str(r["config_key"])] = {c: float(r[c]) for c in self.columns[1:] if c in r}
+
+    def evaluator(self) -> Any:
+        if self._evaluator is None:
+            self._evaluator = self._make()
+        return self._evaluator
+
+    def score(self, sensor_set: SensorSet) -> dict[str, float]:
+        """The set's row, evaluating (and appending) it when new."""
+        row = self.rows.get(sensor_set.key)
+        if row is not None:
+            return row
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PlacementWarning)
+            r = self.evaluator().evaluate(sensor_set)
+        self.seconds += time.perf_counter() - t0
+        self.n_new += 1
+        row = {"cost": float(r.cost), **{c: float(r.metrics.get(c, float("nan"))) for c in self.columns[2:]}}
+        self.rows[sensor_set.key] = row
+        new_file = not self.path.is_file()
+        with self.path.open("a", encoding="utf-8") as fh:
+            if new_file:
+                fh.write(",".join(self.columns) + "\n")
+            fh.write(",".join([f'"{sensor_set.key}"'] + [f"{row[c]:.10g}" for c in self.columns[1:]]) + "\n")
+        return row
+
+
+class TableObjectiveEvaluator:
+    """The inner loop seen by ``search.Objective``: a lookup in (or an evaluation into) an :class:`EvaluationTable`."""
+
+    def __init__(self, table: EvaluationTable) -> None:
+        self.table = table
+
+    def evaluate(self, sensor_set: SensorSet) -> EvaluationResult:
+        row = self.table.score(sensor_set)
+        return EvaluationResult(
+            key=sensor_set.key, description=sensor_set.describe(), cost=row["cost"],
+            metrics={k: v for k, v in row.items() if k.startswith("mre")}, features={}, fallback={},
+            timings={"total": 0.0}, warnings={},
+        )
+
+
+@dataclass
+class FullLandscape:
+    """The study's own space and scoring, shared by every method of the full mode."""
+
+    config: StudyConfig
+    space: search.SearchSpace
+    catalog: Any
+    table: EvaluationTable
+    baselines: dict[str, SensorSet]
+    sparse: list[SensorSet]
+    fingerprint: str
+    runs_dir: Path
+
+
+def build_full_landscape(study: Path, *, n_conditions: int | None, cache_dir: Path | None) -> FullLandscape:
+    """The study file as it is (optionally with a smaller design), its evaluator built lazily, the shared table."""
+    from placement.evaluate import feature_indices
+    from placement.pipeline import build_evaluator, load_data
+    from placement.sensitivity import design, simulate_design
+    from placement.tire import TireModel
+
+    raw = yaml.safe_load(study.read_text(encoding="utf-8"))
+    if n_conditions is not None:
+        raw.setdefault("data", {}).setdefault("design", {})["n"] = n_conditions
+    raw.setdefault("search", {})["storage"] = "memory"
+    raw["report"] = {"figures": False, "signals": False}
+    config = parse_config(raw, base_dir=study.parent)
+    space = search.SearchSpace.from_config(config.space)
+    combined = config.model_copy(update={"search": config.search.model_copy(update={"objectives": "combined"})})
+    fingerprint = search.config_fingerprint(combined, space)
+    base = (cache_dir or Path(tempfile.gettempdir())) / f"placement_bench_full_{fingerprint}"
+    base.mkdir(parents=True, exist_ok=True)
+    (base / "runs").mkdir(exist_ok=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlacementWarning)
+        runs = simulate_design(design(config.distributions(), n_nodes=config.sensitivity.n_nodes), TireModel(), n_samples=config.data.n_samples)
+        indices = feature_indices(None, config.distributions(), n_nodes=config.sensitivity.n_nodes, signals=runs) if config.sensitivity.selection == "mdrm" else None
+    sparse = search.sparse_layouts(indices, space, config.catalog(), driving_inputs=config.sensitivity.driving_inputs, targets=config.targets, n=config.search.n_sparse)
+
+    def make() -> Any:
+        return build_evaluator(config, load_data(config)[0], indices)
+
+    table = EvaluationTable(base / "evaluations.csv", make, config.targets)
+    return FullLandscape(config, space, config.catalog(), table, config.baseline_sets(), sparse, fingerprint, base / "runs")
+
+
+# ---- the methods: each returns the keys it evaluated, in order (its own count of evaluations)
+
+
+def run_optuna_method(land: FullLandscape, sampler: str, seed: int, n_trials: int) -> list[str]:
+    """The product's search (run_search: baselines and sparse layouts enqueued, dedup cache) with ``sampler``."""
+    update = {"sampler": sampler, "n_trials": n_trials, "population_size": None}
+    cfg = land.config.model_copy(update={"seed": seed, "search": land.config.search.model_copy(update=update)})
+    objective = search.Objective(TableObjectiveEvaluator(land.table), land.space, land.catalog, metric_names=cfg.metric_names())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = search.run_search(cfg, objective, optuna.storages.InMemoryStorage(), storage_url="bench",
+                                baselines=land.baselines, sparse=land.sparse, progress=False)
+    trials = sorted(out.study.get_trials(deepcopy=False), key=lambda t: t.number)
+    return [str(t.user_attrs.get(search.ATTR_KEY, "")) for t in trials]
+
+
+def run_greedy(land: FullLandscape, *, backward: bool, max_evaluations: int) -> list[str]:
+    """Greedy forward (and optionally backward) selection by cost-efficiency on the pool MRE.
+
+    Forward: from the empty set, evaluate every forward move (one sensor reading one
+    axis, one axis more, one sensor more) and step to the largest drop of log10 MRE
+    per euro (:func:`placement.moves.efficiency`); stop when none lowers the error.
+    Backward (``backward=True``): after each forward step, evaluate every backward
+    move (one placement, axis or sensor less) and step to the one with the lowest
+    error while it is not worse than the current set's (a channel made redundant by
+    the last addition), never to a set already on the path.
+    """
+    from placement.moves import EMPTY_MRE_PCT, backward_neighbours, efficiency, forward_neighbours
+
+    order: list[str] = []
+
+    def mre(s: SensorSet) -> float:
+        if s.key not in order:
+            order.append(s.key)
+        v = land.table.score(s)["mre"]
+        return v if np.isfinite(v) else np.inf
+
+    current, cur_mre, cur_cost = SensorSet(()), EMPTY_MRE_PCT, 0.0
+    visited: set[str] = set()
+    while len(order) < max_evaluations:
+        best, gain = None, 0.0
+        for n in forward_neighbours(current, land.space, land.catalog):
+            if len(order) >= max_evaluations:
+                break
+            g = efficiency(cur_mre, cur_cost, mre(n.sensor_set), n.cost)
+            if g > gain:
+                best, gain = n, g
+        if best is None:
+            break
+        current, cur_mre, cur_cost = best.sensor_set, mre(best.sensor_set), best.cost
+        visited.add(current.key)
+        while backward and len(current) and len(order) < max_evaluations:
+            options = [(mre(n.sensor_set), n.cost, n.sensor_set) for n in backward_neighbours(current, land.space, land.catalog)
+                       if n.sensor_set.key not in visited]
+            better = [o for o in options if o[0] <= cur_mre]
+            if not better:
+                break
+            cur_mre, cur_cost, current = min(better, key=lambda o: (o[0], o[1], o[2].key))
+            visited.add(current.key)
+    return order
+
+
+def feature_bank(land: FullLandscape) -> tuple[np.ndarray, list[tuple[str, str, str]]]:
+    """Features of every channel of the space on the search pool, standardised; NaN-rich columns dropped.
+
+    Returns
+    -------
+    X : ndarray, shape (n_pool, n_features)
+    channels : list of (position, sensor type, axis) per column
+    """
+    cells = [Placement(p, t, tuple(int(c) for c in max(land.space.axes[t], key=len)), 1) for p, t in land.space.cells]
+    ev = land.table.evaluator()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlacementWarning)
+        frame = ev.feature_table(SensorSet(tuple(cells)))
+    frame = frame.iloc[ev.pool]
+    keep = frame.columns[frame.isna().mean() <= 0.1]
+    X = frame[keep].to_numpy(dtype=float)
+    X = np.where(np.isnan(X), np.nanmean(X, axis=0), X)
+    sd = X.std(axis=0)
+    ok = sd > 1e-12
+    X = (X[:, ok] - X[:, ok].mean(axis=0)) / sd[ok]
+    names = [n for n, o in zip(keep, ok) if o]
+    symbol_type = {land.catalog[t].symbol: t for t in land.catalog.names()}
+    channels = []
+    for n in names:
+        position, response = n.split(".")[:2]
+        channels.append((position, symbol_type[response.rstrip("123")], response[-1]))
+    return X, channels
+
+
+def run_pysensors(land: FullLandscape, *, cost_constrained: bool, n_modes: int = 20) -> list[str]:
+    """PySensors QR (or CCQR with the catalog's channel costs) on the feature bank; each prefix of its ranking as a set.
+
+    The basis is the leading ``n_modes`` SVD modes of the standardised pool
+    features.  A feature's cost is its channel's (one sensor of its type reading
+    that axis: ``unit_cost + axis_cost``), scaled for CCQR to the mean column norm
+    of the basis so cost and pivot norm are comparable.  The ranked features are
+    turned into channels (first appearance), and the set of the first k channels,
+    k = 1, 2, …, is evaluated: the method's natural number of evaluations.
+    """
+    import pysensors as ps
+
+    X, channels = feature_bank(land)
+    modes = min(n_modes, X.shape[0] - 1, X.shape[1])
+    if cost_constrained:
+        euro = np.array([land.catalog[t].unit_cost + land.catalog[t].axis_cost for _, t, _ in channels])
+        basis = np.linalg.svd(X, full_matrices=False)[2][:modes]  # (modes, n_features)
+        scale = float(np.linalg.norm(basis, axis=0).mean())
+        optimizer: Any = ps.optimizers.CCQR(sensor_costs=scale * euro / euro.max())
+    else:
+        optimizer = ps.optimizers.QR()
+    model = ps.SSPOR(basis=ps.basis.SVD(n_basis_modes=modes), optimizer=optimizer)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model.fit(X, seed=0) if "seed" in model.fit.__code__.co_varnames else model.fit(X)
+    ranking = model.get_all_sensors()
+    chosen: list[tuple[str, str, str]] = []
+    for i in ranking:
+        if channels[i] not in chosen:
+            chosen.append(channels[i])
+    order: list[str] = []
+    for k in range(1, len(chosen) + 1):
+        by_cell: dict[tuple[str, str], set[int]] = {}
+        for p, t, a in chosen[:k]:
+            by_cell.setdefault((p, t), set()).add(int(a))
+        placements = []
+        for (p, t), axes in by_cell.items():
+            allowed = [x for x in land.space.axes[t] if axes <= set(map(int, x))]
+            placements.append(Placement(p, t, tuple(int(c) for c in min(allowed, key=len)), 1))
+        s = SensorSet(tuple(placements))
+        if s.key not in order:
+            land.table.score(s)
+            order.append(s.key)
+    return order
+
+
+def run_method(land: FullLandscape, method: str, seed: int, budget: int, greedy_cap: int) -> dict[str, Any]:
+    """One run, cached as JSON under the landscape's runs folder (keys in evaluation order, wall time)."""
+    path = land.runs_dir / f"{method}_{seed}_{budget if method not in DETERMINISTIC else greedy_cap}.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    t0 = time.perf_counter()
+    n0, s0 = land.table.n_new, land.table.seconds
+    if method in ("greedy", "greedy_fb"):
+        keys = run_greedy(land, backward=method == "greedy_fb", max_evaluations=greedy_cap)
+    elif method in ("qr", "ccqr"):
+        keys = run_pysensors(land, cost_constrained=method == "ccqr")
+    else:
+        keys = run_optuna_method(land, method, seed, budget)
+    run = {"method": method, "seed": seed, "keys": keys, "wall_s": time.perf_counter() - t0,
+           "new_evaluations": land.table.n_new - n0, "evaluation_s": land.table.seconds - s0}
+    path.write_text(json.dumps(run))
+    return run
+
+
+# ---- scoring a run
+
+
+def run_metrics(keys: Sequence[str], rows: Mapping[str, Mapping[str, float]], n_evals: int, ref: Sequence[float]) -> dict[str, float]:
+    """Front on the search's own MRE among the first ``n_evals`` distinct sets, scored on validated errors.
+
+    Returns
+    -------
+    dict
+        ``hv`` (cost x log10 validated MRE, against ``ref``), ``best_<cap>``
+        (lowest validated MRE % of a front set costing at most cap euro, NaN if
+        none), ``n_front_50`` (front sets at or under 50 euro), ``n_evals``.
+    """
+    distinct = list(dict.fromkeys(k for k in keys if k in rows))[:n_evals]
+    pts = np.array([[rows[k]["cost"], rows[k]["mre"], rows[k]["mre_validation"]] for k in distinct]).reshape(-1, 3)
+    ok = np.isfinite(pts).all(axis=1)
+    pts = pts[ok]
+    front = pts[non_dominated(pts[:, :2])] if len(pts) else pts
+    hv = hypervolume_2d(np.column_stack([front[:, 0], error_axis(front[:, 2], "log")]), ref) if len(front) else 0.0
+    out: dict[str, float] = {"hv": hv, "n_evals": float(len(distinct)), "n_front_50": float(np.sum(front[:, 0] <= 50.0)) if len(front) else 0.0}
+    for cap in COST_CAPS:
+        sel = front[front[:, 0] <= cap] if len(front) else front
+        out[f"best_{cap:g}"] = float(sel[:, 2].min()) if len(sel) else float("nan")
+    return out
+
+
+def main_full(argv: list[str] | None = None) -> int:
+    """The full-landscape comparison (``--landscape full``, the default)."""
+    p = argparse.ArgumentParser(prog="bench_search.py [--landscape full]", description="Search quality on the study's own landscape against greedy selection, PySensors and optuna's samplers.")
+    p.add_argument("--study", type=Path, default=ROOT / "studies" / "default.yaml")
+    p.add_argument("--n-conditions", type=int, default=None, help="shrink the study's design (default: the study's own)")
+    p.add_argument("--methods", nargs="+", default=list(FULL_METHODS), choices=list(FULL_METHODS))
+    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("--budget", type=int, default=600, help="trials per optuna run (default: %(default)s)")
+    p.add_argument("--greedy-cap", type=int, default=2000, help="most evaluations of a greedy run (default: %(default)s)")
+    p.add_argument("--checkpoints", type=int, nargs="+", default=[100, 200, 400, 600], help="evaluation counts of the curve table")
+    p.add_argument("--cache-dir", type=Path, default=None, help="folder of the evaluation table and runs (default: the temp folder)")
+    p.add_argument("--report-only", action="store_true", help="score the cached runs only, run nothing new")
+    p.add_argument("--quick", action="store_true", help="2 seeds, budget 60, greedy cap 120, checkpoints 30 60 (for the test suite)")
+    args = p.parse_args(argv)
+    if args.quick:
+        args.seeds, args.budget, args.greedy_cap, args.checkpoints = 2, 60, 120, [30, 60]
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    land = build_full_landscape(args.study, n_conditions=args.n_conditions, cache_dir=args.cache_dir)
+    methods = list(args.methods)
+    notes: list[str] = []
+    if any(m in ("qr", "ccqr") for m in methods) and importlib.util.find_spec("pysensors") is None:
+        methods = [m for m in methods if m not in ("qr", "ccqr")]
+        notes.append("PySensors QR/CCQR skipped: python-sensors is not installed (pip install 'placement[peers]')")
+    runs: dict[str, list[dict[str, Any]]] = {}
+    for m in methods:
+        seeds = [0] if m in DETERMINISTIC else list(range(args.seeds))
+        for seed in seeds:
+            tag = f"{m}_{seed}_{args.budget if m not in DETERMINISTIC else args.greedy_cap}.json"
+            if args.report_only and not (land.runs_dir / tag).is_file():
+                continue
+            run = run_method(land, m, seed, args.budget, args.greedy_cap)
+            runs.setdefault(m, []).append(run)
+            print(f"  {m} seed {seed}: {len(set(run['keys']))} sets, {run['wall_s']:.0f} s", file=sys.stderr, flush=True)
+    rows = land.table.rows
+    cfg = land.config
+    dearest = sum(max(land.catalog[t].cost(len(a), land.space.max_count[p]) for a in land.space.axes[t]) for p, t in land.space.cells)
+    ref = (1.1 * dearest, float(np.log10(FULL_REF_MRE_PCT)))
+    every = np.array([[r["cost"], r["mre_validation"]] for r in rows.values()], dtype=float)
+    every = every[np.isfinite(every).all(axis=1)]
+    best_front = every[non_dominated(every)]
+    hv_star = hypervolume_2d(np.column_stack([best_front[:, 0], error_axis(best_front[:, 1], "log")]), ref)
+    print(f"study {args.study.name}: {len(land.space.cells)} cells, counts 0-{max(land.space.max_count.values())}, "
+          f"{land.space.n_configurations():.3g} sets; evaluation table {land.table.path} ({len(rows)} sets)")
+    print(f"reference point: cost {ref[0]:.0f} € (1.1 × the dearest set), MRE {FULL_REF_MRE_PCT:g} %; axes cost € × log10(validated MRE %)")
+    print(f"best-known front: non-dominated union of every evaluated set on (cost, validated MRE): {len(best_front)} sets")
+    print("fronts are chosen on the search's own pool MRE; their hypervolume uses the same sets' validated MRE\n")
+    head = (f"{'method':<11}{'runs':>5}{'evals':>14}{'wall s':>14}{'log-HV % of best':>22}"
+            + "".join(f"{f'best ≤{c:g} €':>15}" for c in COST_CAPS) + f"{'front ≤50 €':>13}")
+    print(head)
+    print("-" * len(head))
+    summary: dict[str, dict[str, Any]] = {}
+    for m, rs in runs.items():
+        n_eval = args.budget if m not in DETERMINISTIC else args.greedy_cap
+        ms = [run_metrics(r["keys"], rows, n_eval, ref) for r in rs]
+        hv = np.array([x["hv"] for x in ms]) / hv_star * 100
+        ev = np.array([x["n_evals"] for x in ms])
+        wall = np.array([r["wall_s"] for r in rs])
+
+        def pm(a: np.ndarray, fmt: str) -> str:
+            return f"{a.mean():{fmt}} ± {a.std(ddof=1):{fmt}}" if len(a) > 1 else f"{a.mean():{fmt}} (det.)"
+
+        best = "".join(f"{np.nanmean([x[f'best_{c:g}'] for x in ms]) if any(np.isfinite(x[f'best_{c:g}']) for x in ms) else float('nan'):>13.2f} %" for c in COST_CAPS)
+        n50 = np.array([x["n_front_50"] for x in ms])
+        print(f"{m:<11}{len(rs):>5}{pm(ev, '.0f'):>14}{pm(wall, '.0f'):>14}{pm(hv, '.2f'):>22}{best}{pm(n50, '.1f'):>13}")
+        summary[m] = {"hv": hv, "ms": ms}
+    curve_methods = [m for m in runs]
+    print(f"\nlog-HV % of best-known after n distinct evaluations (mean over runs; greedy runs truncated at n)")
+    print(f"{'method':<11}" + "".join(f"{n:>10}" for n in args.checkpoints))
+    curves: dict[str, list[float]] = {}
+    for m in curve_methods:
+        vals = [float(np.mean([run_metrics(r["keys"], rows, n, ref)["hv"] for r in runs[m]]) / hv_star * 100) for n in args.checkpoints]
+        curves[m] = vals
+        print(f"{m:<11}" + "".join(f"{v:>10.2f}" for v in vals))
+    if "local" in summary:
+        hv = summary["local"]["hv"]
+        n50 = [x["n_front_50"] for x in summary["local"]["ms"]]
+        g = curves.get("greedy")
+        beats = all(a >= b - 1e-9 for a, b in zip(curves["local"], g)) if g else None
+        print(f"\ngoal for local: mean log-HV >= 99 %: {'met' if hv.mean() >= 99 else 'NOT met'} ({hv.mean():.2f} %); "
+              f">= greedy at every checkpoint: {'n/a' if beats is None else ('met' if beats else 'NOT met')}; "
+              f">= 3 front sets at or under 50 € in every run: {'met' if min(n50) >= 3 else 'NOT met'} (min {min(n50):.0f})")
+    for n in notes:
+        print(f"note: {n}")
+    print(f"(new evaluations this invocation: {land.table.n_new}, {land.table.seconds:.0f} s)", file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``--landscape full`` (default): the study's own space; ``--landscape reduced``: the exhaustive small space."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    mode = "full"
+    if "--landscape" in argv:
+        i = argv.index("--landscape")
+        if i + 1 >= len(argv) or argv[i + 1] not in ("full", "reduced"):
+            print("--landscape: expected 'full' or 'reduced'", file=sys.stderr)
+            return 2
+        mode = argv[i + 1]
+        del argv[i : i + 2]
+    return main_full(argv) if mode == "full" else main_reduced(argv)
 
 
 if __name__ == "__main__":
