@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable, Iterator, Mapping, Sequence
+from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 import optuna
@@ -67,6 +67,7 @@ __all__ = [
     "non_dominated_mask",
     "GreedyState",
     "greedy_forward_state",
+    "added_channels",
     "LocalSearchSampler",
     "PROPOSAL_ATTR",
     "EMPTY_MRE_PCT",
@@ -119,6 +120,12 @@ class Neighbour:
     move: Move
     sensor_set: SensorSet
     cost: float
+    key: str = ""
+
+    def __post_init__(self) -> None:
+        # SensorSet.key is rebuilt on every access; the searches compare keys constantly
+        if not self.key:
+            object.__setattr__(self, "key", self.sensor_set.key)
 
 
 def _axes_text(axes: Iterable[int]) -> str:
@@ -235,11 +242,12 @@ def neighbours(
     for move, s in _raw_moves(sensor_set, space):
         if kinds is not None and move.kind not in kinds:
             continue
-        if s.key in seen:
+        key = s.key
+        if key in seen:
             continue
-        seen.add(s.key)
-        out.append(Neighbour(move, s, s.cost(catalog)))
-    out.sort(key=lambda n: (n.cost, n.sensor_set.key))
+        seen.add(key)
+        out.append(Neighbour(move, s, s.cost(catalog), key))
+    out.sort(key=lambda n: (n.cost, n.key))
     return out
 
 
@@ -344,6 +352,15 @@ class GreedyState:
     finished: bool
 
 
+def added_channels(origin: SensorSet, target: SensorSet, catalog: SensorCatalog) -> frozenset[tuple[str, str, int]]:
+    """The (position, response, count) channels ``target`` reads and ``origin`` does not.
+
+    A forward move is identified by what it adds, so the gain it showed from one
+    set can rank the same addition from the next set of the path.
+    """
+    return frozenset(set(target.channels(catalog)) - set(origin.channels(catalog)))
+
+
 def greedy_forward_state(
     scores: Mapping[str, float],
     space: Any,
@@ -351,8 +368,24 @@ def greedy_forward_state(
     *,
     pending: Iterable[str] = (),
     max_steps: int = 10_000,
+    forward: Callable[[SensorSet], list[Neighbour]] | None = None,
+    backward: Callable[[SensorSet], list[Neighbour]] | None = None,
+    width: int | None = None,
 ) -> GreedyState:
-    """Replay the greedy forward path on the evaluated sets and say what it needs next.
+    """Replay the greedy cost-efficiency path on the evaluated sets and say what it needs next.
+
+    Each forward step evaluates the forward moves of the current set and steps to
+    the largest drop of log10 MRE per euro (:func:`efficiency`); the path ends when
+    no evaluated move lowers the error.  Two options make a step cheaper or the
+    path better:
+
+    * ``width``: from the second step on, evaluate only the ``width`` forward moves
+      whose addition showed the largest gain at the last step where it was
+      evaluated (additions never evaluated first): a *lazy* greedy step, ~``width``
+      evaluations instead of one per channel of the space.
+    * ``backward``: after each forward step, evaluate the backward moves of the new
+      set and step to the lowest error among those not worse than it (a channel the
+      last addition made redundant), never back to a set already on the path.
 
     Parameters
     ----------
@@ -363,32 +396,71 @@ def greedy_forward_state(
     pending : iterable of str
         Keys proposed to trials that have not finished (other workers).
     max_steps : int
-        Safety bound on the path length.
+        Safety bound on the number of steps.
+    forward, backward : callable, optional
+        ``f(set)`` → neighbours, cheapest first (cached :func:`forward_neighbours`
+        / :func:`backward_neighbours`); ``forward`` defaults to the uncached
+        function, ``backward=None`` makes a forward-only path.
+    width : int, optional
+        Lazy step width (None: every forward move, the plain greedy step).
 
     Returns
     -------
     GreedyState
     """
+    step = forward or (lambda s: forward_neighbours(s, space, catalog))
     waiting_keys = set(pending)
+
+    def mre(key: str) -> float:
+        v = scores[key]
+        return v if math.isfinite(v) else math.inf
+
+    def needs(candidates: Sequence[Neighbour]) -> GreedyState | None:
+        untried = [n for n in candidates if n.key not in scores and n.key not in waiting_keys]
+        if untried:
+            return GreedyState(tuple(path), untried[0].sensor_set, False, False)
+        if any(n.key not in scores for n in candidates):
+            return GreedyState(tuple(path), None, True, False)
+        return None
+
     current = SensorSet(())
     current_mre, current_cost = EMPTY_MRE_PCT, 0.0
     path: list[SensorSet] = []
+    visited: set[str] = set()
+    last_gain: dict[frozenset[tuple[str, str, int]], float] = {}
     for _ in range(max_steps):
-        candidates = forward_neighbours(current, space, catalog)
-        untried = [n for n in candidates if n.sensor_set.key not in scores and n.sensor_set.key not in waiting_keys]
-        if untried:
-            return GreedyState(tuple(path), untried[0].sensor_set, False, False)
-        if any(n.sensor_set.key not in scores for n in candidates):
-            return GreedyState(tuple(path), None, True, False)
+        candidates = step(current)
+        added = {n.key: added_channels(current, n.sensor_set, catalog) for n in candidates} if width else {}
+        if width and path:
+            ranked = sorted(candidates, key=lambda n: -last_gain.get(added[n.key], math.inf))
+            candidates = sorted(ranked[:width], key=lambda n: (n.cost, n.key))
+        state = needs(candidates)
+        if state is not None:
+            return state
         best, best_gain = None, 0.0
         for n in candidates:  # cheapest first, so ties go to the cheaper set
-            gain = efficiency(current_mre, current_cost, scores[n.sensor_set.key], n.cost)
+            gain = efficiency(current_mre, current_cost, scores[n.key], n.cost)
+            if width:
+                last_gain[added[n.key]] = gain
             if gain > best_gain:
                 best, best_gain = n, gain
         if best is None:
             return GreedyState(tuple(path), None, False, True)
-        current, current_mre, current_cost = best.sensor_set, scores[best.sensor_set.key], best.cost
+        current, current_mre, current_cost = best.sensor_set, mre(best.key), best.cost
         path.append(current)
+        visited.add(best.key)
+        while backward is not None:
+            options = [n for n in backward(current) if n.key not in visited]
+            state = needs(options)
+            if state is not None:
+                return state
+            better = [n for n in options if mre(n.key) <= current_mre]
+            if not better:
+                break
+            pick = min(better, key=lambda n: (mre(n.key), n.cost, n.key))
+            current, current_mre, current_cost = pick.sensor_set, mre(pick.key), pick.cost
+            path.append(current)
+            visited.add(pick.key)
     return GreedyState(tuple(path), None, False, True)
 
 
@@ -444,6 +516,10 @@ class LocalSearchSampler(BaseSampler):
     greedy : bool
         Walk the greedy path first (default); False starts with the local search
         from the single-sensor sets.
+    backward : bool
+        Backward steps on the greedy path (see :func:`greedy_forward_state`).
+    width : int or None
+        Lazy greedy step width after the first step (None: every forward move).
     cheap_bias : float
         Weight ``1 / (1 + rank) ** cheap_bias`` of the front member at cost rank
         ``rank`` (0 = cheapest): larger values favour the cheap end more.
@@ -458,6 +534,8 @@ class LocalSearchSampler(BaseSampler):
         *,
         seed: int | None = None,
         greedy: bool = True,
+        backward: bool = True,
+        width: int | None = 16,
         cheap_bias: float = 0.5,
         max_random_tries: int = 200,
     ) -> None:
@@ -465,12 +543,16 @@ class LocalSearchSampler(BaseSampler):
         self._catalog = catalog or SensorCatalog()
         self._seed = 0 if seed is None else int(seed)
         self._greedy = bool(greedy)
+        self._backward = bool(backward)
+        self._width = None if width is None else int(width)
         self._cheap_bias = float(cheap_bias)
         self._max_random_tries = int(max_random_tries)
         self._independent = RandomSampler(seed=seed)
         # caches only: decoded finished trials never change
         self._decoded: dict[int, tuple[str, SensorSet] | None] = {}
         self._neighbour_cache: dict[str, list[Neighbour]] = {}
+        self._forward_cache: dict[str, list[Neighbour]] = {}
+        self._backward_cache: dict[str, list[Neighbour]] = {}
 
     # ---------------------------------------------------------------- optuna API
     def reseed_rng(self) -> None:
@@ -572,11 +654,35 @@ class LocalSearchSampler(BaseSampler):
             self._neighbour_cache[s.key] = out
         return out
 
+    def _forward(self, s: SensorSet, space: Any) -> list[Neighbour]:
+        key = s.key
+        out = self._forward_cache.get(key)
+        if out is None:
+            out = forward_neighbours(s, space, self._catalog)
+            self._forward_cache[key] = out
+        return out
+
+    def _backward_moves(self, s: SensorSet, space: Any) -> list[Neighbour]:
+        key = s.key
+        out = self._backward_cache.get(key)
+        if out is None:
+            out = backward_neighbours(s, space, self._catalog)
+            self._backward_cache[key] = out
+        return out
+
     def _propose(self, seen: _Seen, space: Any, number: int, excluded: set[str]) -> SensorSet:
         taken = set(seen.scores) | set(seen.pending) | excluded
         rng = np.random.default_rng([self._seed, number])
         if self._greedy:
-            state = greedy_forward_state(seen.scores, space, self._catalog, pending=taken - set(seen.scores))
+            state = greedy_forward_state(
+                seen.scores,
+                space,
+                self._catalog,
+                pending=taken - set(seen.scores),
+                forward=lambda s: self._forward(s, space),
+                backward=(lambda s: self._backward_moves(s, space)) if self._backward else None,
+                width=self._width,
+            )
             if state.proposal is not None:
                 return state.proposal
         else:
@@ -606,7 +712,7 @@ class LocalSearchSampler(BaseSampler):
             options, weights = [], []
             for rank, k in enumerate(front):
                 near = self._neighbours(seen.sets[k], space)
-                untried = [n.sensor_set for n in near if n.sensor_set.key not in taken]
+                untried = [n.sensor_set for n in near if n.key not in taken]
                 if untried:
                     options.append(untried[0])
                     weights.append(len(untried) / len(near) / (1.0 + rank) ** self._cheap_bias)
