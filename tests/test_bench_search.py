@@ -112,3 +112,35 @@ def test_project_onto_reduced_space() -> None:
     # a count above the limit is clipped
     two = SensorSet((Placement("crown", "accelerometer", (1, 3), 2),))
     assert bench.project(two, space).key == "crown:accelerometer:13x1"  # type: ignore[union-attr]
+
+
+def test_run_metrics_front_on_pool_scored_on_validation() -> None:
+    rows = {
+        "a": {"cost": 10.0, "mre": 5.0, "mre_validation": 10.0},
+        "b": {"cost": 20.0, "mre": 1.0, "mre_validation": 1.0},
+        "c": {"cost": 30.0, "mre": 2.0, "mre_validation": 0.1},  # dominated on the pool score: not on the front
+        "d": {"cost": 60.0, "mre": float("nan"), "mre_validation": 0.5},
+    }
+    ref = (100.0, 2.0)
+    got = bench.run_metrics(["a", "b", "c", "d", "a"], rows, 10, ref)
+    # (10, log 10 = 1) and (20, log 1 = 0) against (100, 2): 90·1 + 80·1 = 170
+    assert got["hv"] == pytest.approx(170.0, abs=1e-9)
+    assert got["n_evals"] == 4 and got["n_front_50"] == 2
+    assert got["best_50"] == pytest.approx(1.0) and got["best_200"] == pytest.approx(1.0)
+    # only the first distinct set counted
+    assert bench.run_metrics(["a", "b"], rows, 1, ref)["hv"] == pytest.approx(90.0, abs=1e-9)
+
+
+def test_full_mode_quick_on_the_tiny_study(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    study = Path(__file__).resolve().parents[1] / "studies" / "tiny.yaml"
+    code = bench.main(["--landscape", "full", "--quick", "--study", str(study), "--methods", "greedy", "greedy_fb", "local", "random",
+                       "--cache-dir", str(tmp_path)])
+    assert code == 0
+    out = capsys.readouterr().out
+    for method in ("greedy", "greedy_fb", "local", "random"):
+        assert any(line.startswith(method + " ") for line in out.splitlines()), method
+    curve = out.split("after n distinct evaluations")[1].split("\n\n")[0].splitlines()[2:]
+    pct = [float(v) for line in curve for v in line.split()[1:]]
+    assert pct and all(0.0 <= v <= 100.0 + 1e-6 for v in pct), "a subset never exceeds the best-known front"
+    # a rerun is answered from the cached runs and evaluations
+    assert bench.main(["--quick", "--study", str(study), "--methods", "local", "--cache-dir", str(tmp_path), "--report-only"]) == 0

@@ -326,3 +326,40 @@ def test_local_search_reaches_the_exhaustive_front_ahead_of_random() -> None:
             out.append(_log_hv(pts, ref) / hv_star)
     assert min(local) >= 0.99, local
     assert np.mean(local) > np.mean(rand) + 0.005, (local, rand)
+
+
+def _drive(space: search.SearchSpace, table: dict[str, float], default: float, **options: Any) -> tuple[moves.GreedyState, list[str]]:
+    """Run the greedy state machine to its end, scoring each proposal from ``table`` (else ``default``)."""
+    scores: dict[str, float] = {}
+    asked: list[str] = []
+    for _ in range(500):
+        state = moves.greedy_forward_state(scores, space, CATALOG, **options)
+        if state.proposal is None:
+            return state, asked
+        asked.append(state.proposal.key)
+        scores[state.proposal.key] = table.get(state.proposal.key, default)
+    raise AssertionError("greedy path did not end")
+
+
+def test_greedy_backward_steps_drop_a_redundant_sensor() -> None:
+    space = search.SearchSpace.from_config(SpaceConfig(positions=["crown", "sidewall_r", "rim_r"], types=["accelerometer"], max_count=1))
+    a, b, c = "crown:accelerometer:1x1", "sidewall_r:accelerometer:3x1", "rim_r:accelerometer:1x1"
+    ab, abc, bc = f"{a}|{b}", f"{a}|{b}|{c}", f"{b}|{c}"
+    table = {a: 10.0, ab: 5.0, abc: 1.0, bc: 0.9}
+    forward, _ = _drive(space, table, 50.0)
+    assert [s.key for s in forward.path] == [a, ab, abc] and forward.finished
+    back, asked = _drive(space, table, 50.0, backward=lambda s: moves.backward_neighbours(s, space, CATALOG))
+    # after reaching a+b+c the backward step finds that dropping crown A1 is better (0.9 % <= 1 %)
+    assert [s.key for s in back.path][:4] == [a, ab, abc, bc] and back.finished
+    assert len(asked) == len(set(asked))
+
+
+def test_greedy_lazy_steps_evaluate_width_candidates() -> None:
+    space = search.SearchSpace.from_config(SpaceConfig(positions=["crown", "sidewall_r", "rim_r"], types=["accelerometer"], max_count=1))
+    a = "crown:accelerometer:1x1"
+    full, asked_full = _drive(space, {a: 10.0}, 50.0)
+    lazy, asked_lazy = _drive(space, {a: 10.0}, 50.0, width=3)
+    n_singles = len(moves.single_sensor_sets(space, CATALOG))
+    n_step2 = len(moves.forward_neighbours(SensorSet.from_responses({"crown": ["A1"]}), space, CATALOG))
+    assert [s.key for s in full.path] == [s.key for s in lazy.path] == [a]
+    assert len(asked_full) == n_singles + n_step2 and len(asked_lazy) == n_singles + 3
