@@ -1,4 +1,28 @@
-"""Search quality against the limit: the share of the exhaustive Pareto front's hypervolume each sampler reaches.
+"""Search quality: the share of the best-known (or exhaustive) Pareto front's log-hypervolume each method reaches.
+
+Two modes.
+
+``--landscape full`` (default): the study's own space and scoring (``studies/default.yaml``:
+21 cells, counts 0-2, ~5e24 sets; its data, MDRM selection, estimator, pool k-fold score and
+validation block through ``placement.pipeline.load_data``/``build_evaluator``).  Methods: the
+local-search sampler (``local``), NSGA-II, TPE and random search through the product's
+``run_search`` (baselines and sparse layouts enqueued, dedup cache); greedy forward selection
+and greedy forward-backward (cost-efficiency: log10 MRE drop per euro); PySensors QR and CCQR
+on the feature bank of every channel (optional extra ``peers``; skipped with a note when
+missing).  Every evaluated set's (cost, pool MRE, validated MRE) goes to one CSV under the temp
+folder keyed by the config fingerprint, shared by methods and reruns; each run's evaluation
+order is cached beside it (``--report-only`` rescores them).  A run's front is chosen on the
+pool MRE; its hypervolume (cost € × log10 validated MRE %, reference 1.1 × the dearest set
+and 100 %) is divided by that of the best-known front, the non-dominated union of every
+evaluated set on (cost, validated MRE), an upper bound of every run.
+
+    python benchmarks/bench_search.py                       # 5 seeds, 600 trials; ~15 min cold on a busy 2-core box
+    python benchmarks/bench_search.py --report-only         # the table from the cached runs
+    python benchmarks/bench_search.py --quick --study studies/tiny.yaml   # the test suite's smoke run
+
+``--landscape reduced``: the exhaustive small-space benchmark described below.
+
+Search quality against the limit (reduced mode): the share of the exhaustive Pareto front's hypervolume each sampler reaches.
 
 The landscape is the product's: ``studies/default.yaml`` (extended design, measured
 signals, MDRM feature selection with its thresholds and driving inputs, the study
@@ -49,10 +73,10 @@ the ``NSGAIISampler`` itself in place of ``search.make_sampler``).
 
 Run::
 
-    python benchmarks/bench_search.py                      # ~4 min the first time (scoring on one core), then ~25 s
-    python benchmarks/bench_search.py --objectives per_force   # cost, MRE Fx, MRE Fy: 3-D hypervolume, same table
-    python benchmarks/bench_search.py --seeds 5 --budgets 100 200 400 800
-    python benchmarks/bench_search.py --samplers nsga2 nsga2:pop=20 nsga2:pop=20,mut=0.1 random
+    python benchmarks/bench_search.py --landscape reduced                      # ~4 min the first time (scoring on one core), then ~25 s
+    python benchmarks/bench_search.py --landscape reduced --objectives per_force   # cost, MRE Fx, MRE Fy: 3-D hypervolume, same table
+    python benchmarks/bench_search.py --landscape reduced --seeds 5 --budgets 100 200 400 800
+    python benchmarks/bench_search.py --landscape reduced --samplers local nsga2 nsga2:pop=20,mut=0.1 random
 """
 
 from __future__ import annotations

@@ -523,6 +523,9 @@ class LocalSearchSampler(BaseSampler):
     cheap_bias : float
         Weight ``1 / (1 + rank) ** cheap_bias`` of the front member at cost rank
         ``rank`` (0 = cheapest): larger values favour the cheap end more.
+    layers : int
+        Non-dominated layers whose members the local search expands (1: the
+        front only); layer ``j`` (0 = the front) is weighted ``1 / (1 + j)``.
     max_random_tries : int
         Draws of the random fallback before giving up on an untried set.
     """
@@ -537,6 +540,7 @@ class LocalSearchSampler(BaseSampler):
         backward: bool = True,
         width: int | None = 16,
         cheap_bias: float = 0.5,
+        layers: int = 1,
         max_random_tries: int = 200,
     ) -> None:
         self._space = space
@@ -546,6 +550,7 @@ class LocalSearchSampler(BaseSampler):
         self._backward = bool(backward)
         self._width = None if width is None else int(width)
         self._cheap_bias = float(cheap_bias)
+        self._layers = max(1, int(layers))
         self._max_random_tries = int(max_random_tries)
         self._independent = RandomSampler(seed=seed)
         # caches only: decoded finished trials never change
@@ -699,27 +704,36 @@ class LocalSearchSampler(BaseSampler):
         return random_sparse_set(space, rng)
 
     def _pareto_step(self, seen: _Seen, space: Any, taken: set[str], rng: np.random.Generator) -> SensorSet | None:
-        """The cheapest untried neighbour of a front member picked by cost rank and untried share."""
-        keys = [k for k in seen.values if k in seen.sets]
-        if not keys:
-            return None
-        remaining = list(keys)
-        # peel fronts until one has a member with untried neighbours (the first usually has)
+        """The cheapest untried neighbour of a member of the first non-dominated layers.
+
+        A member's weight is its share of untried neighbours, divided by
+        ``(1 + cost rank) ** cheap_bias`` within its layer and by ``1 + layer``:
+        the first layer (the front) and its cheap end come first, but the next
+        layers are expanded too, because a set two moves from a front member
+        (e.g. a third strain gauge) is reached only through a set just behind
+        the front.  Deeper layers are peeled when these have nothing untried.
+        """
+        remaining = [k for k in seen.values if k in seen.sets]
+        layer = 0
         while remaining:
-            pts = np.array([seen.values[k] for k in remaining])
-            mask = non_dominated_mask(pts)
-            front = sorted((k for k, m in zip(remaining, mask) if m), key=lambda k: (seen.values[k], k))
             options, weights = [], []
-            for rank, k in enumerate(front):
-                near = self._neighbours(seen.sets[k], space)
-                untried = [n.sensor_set for n in near if n.key not in taken]
-                if untried:
-                    options.append(untried[0])
-                    weights.append(len(untried) / len(near) / (1.0 + rank) ** self._cheap_bias)
+            for _ in range(self._layers):
+                if not remaining:
+                    break
+                pts = np.array([seen.values[k] for k in remaining])
+                mask = non_dominated_mask(pts)
+                front = sorted((k for k, m in zip(remaining, mask) if m), key=lambda k: (seen.values[k], k))
+                for rank, k in enumerate(front):
+                    near = self._neighbours(seen.sets[k], space)
+                    untried = [n.sensor_set for n in near if n.key not in taken]
+                    if untried:
+                        options.append(untried[0])
+                        weights.append(len(untried) / len(near) / (1.0 + rank) ** self._cheap_bias / (1.0 + layer))
+                remaining = [k for k, m in zip(remaining, mask) if not m]
+                layer += 1
             if options:
                 w = np.asarray(weights)
                 return options[int(rng.choice(len(options), p=w / w.sum()))]
-            remaining = [k for k, m in zip(remaining, mask) if not m]
         return None
 
 

@@ -308,8 +308,9 @@ def _log_hv(points: list[tuple[float, float]], ref: tuple[float, float]) -> floa
 
 
 def test_local_search_reaches_the_exhaustive_front_ahead_of_random() -> None:
-    """4 095 sets; in 150 trials (3.7 % of the space) local search reaches >= 99 % of the
-    exhaustive log-hypervolume on every seed and random search stays below it on average."""
+    """4 095 sets; in 150 trials (3.7 % of the space) local search reaches >= 99.5 % of the
+    exhaustive log-hypervolume on every seed (measured: 99.99 %), and beats random search's
+    mean by more than 2 points (random measured 91-96 %)."""
     space = search.SearchSpace.from_config(SMALL)
     info = _information(space)
     every = [(s.cost(CATALOG), synthetic_mre(s, info)) for s in space.enumerate()]
@@ -324,8 +325,8 @@ def test_local_search_reaches_the_exhaustive_front_ahead_of_random() -> None:
             study.optimize(SyntheticObjective(space), n_trials=budget)
             pts = [tuple(t.values) for t in study.trials if t.values is not None]
             out.append(_log_hv(pts, ref) / hv_star)
-    assert min(local) >= 0.99, local
-    assert np.mean(local) > np.mean(rand) + 0.005, (local, rand)
+    assert min(local) >= 0.995, local
+    assert np.mean(local) > np.mean(rand) + 0.02, (local, rand)
 
 
 def _drive(space: search.SearchSpace, table: dict[str, float], default: float, **options: Any) -> tuple[moves.GreedyState, list[str]]:
