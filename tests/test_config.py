@@ -142,7 +142,7 @@ BAD = [
     ("negative sd", {"sensitivity": {"inputs": {"slip_ratio": {"distribution": "normal", "mean": 0.05, "sd": -1}}}}, r"^sensitivity\.inputs\.slip_ratio\.sd: must be > 0, got -1$"),
     ("unknown input", {"sensitivity": {"inputs": {"slip": {"distribution": "uniform", "low": 0, "high": 1}}}}, r"^sensitivity\.inputs: unknown input 'slip'; did you mean 'slip_ratio'\?$"),
     ("unknown target", {"targets": ["Fw"]}, r"^targets: unknown force 'Fw'"),
-    ("bad sampler", {"search": {"sampler": "cmaes"}}, r"^search\.sampler: must be one of 'nsga2', 'tpe', 'random' or 'gp', got 'cmaes'$"),
+    ("bad sampler", {"search": {"sampler": "cmaes"}}, r"^search\.sampler: must be one of 'nsga2', 'tpe', 'random', 'gp' or 'local', got 'cmaes'$"),
     ("baseline outside space", {"space": {"types": ["accelerometer"]}}, r"^baselines\.paper_model_2\.sidewall_l: sensor type displacement is not in space\.types"),
     ("baseline response", {"baselines": {"m": {"crown": ["A4"]}}}, r"^baselines\.m\.crown: unknown response 'A4'; did you mean 'A3'\?$"),
     ("baseline count", {"baselines": {"m": {"crown": {"responses": ["A1"], "count": 3}}}}, r"^baselines\.m\.crown\.count: 3 exceeds space\.max_count 1"),
