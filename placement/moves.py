@@ -577,8 +577,7 @@ class LocalSearchSampler(BaseSampler):
             seen = self._read(study, space, exclude_trial=trial.number)
             proposal = self._propose(seen, space, trial.number, excluded)
             study._storage.set_trial_system_attr(trial._trial_id, PROPOSAL_ATTR, proposal.key)
-            # Another worker may have chosen the same set meanwhile: the lower trial
-            # number keeps it, this one proposes again (each reads after its own write).
+            # Another worker may have chosen the same set meanwhile (see _rival).
             rival = self._rival(study, proposal.key, trial.number)
             if not rival:
                 return space.encode(proposal)
@@ -645,9 +644,17 @@ class LocalSearchSampler(BaseSampler):
         return seen
 
     def _rival(self, study: optuna.Study, key: str, number: int) -> bool:
-        """Whether an unfinished trial with a lower number holds the same proposal."""
-        for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
-            if t.number < number and t.system_attrs.get(PROPOSAL_ATTR) == key:
+        """Whether another trial holds the same set (proposed, or already evaluated).
+
+        Read after this trial's own proposal was written: of two workers that chose
+        the same set at once, at least the later reader sees the other and yields
+        (both may yield; each then proposes again without that set), so no set is
+        evaluated twice while untried ones exist.
+        """
+        from .search import ATTR_KEY
+
+        for t in study.get_trials(deepcopy=False):
+            if t.number != number and (t.system_attrs.get(PROPOSAL_ATTR) == key or t.user_attrs.get(ATTR_KEY) == key):
                 return True
         return False
 
