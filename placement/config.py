@@ -390,7 +390,7 @@ class FeaturesConfig(_Model):
 class SearchConfig(_Model):
     """The outer optuna search."""
 
-    sampler: Literal["nsga2", "tpe", "random", "gp", "local"] = "nsga2"
+    sampler: Literal["nsga2", "tpe", "random", "gp", "local"] = "local"
     n_trials: int = Field(200, ge=1)
     population_size: int | None = Field(None, ge=2)
     objectives: Literal["combined", "per_force"] = "combined"

@@ -633,7 +633,8 @@ class LocalSearchSampler(BaseSampler):
                     seen.pending[key] = min(seen.pending.get(key, t.number), t.number)
                 continue
             feasible = t.state == TrialState.COMPLETE and t.values is not None and bool(t.user_attrs.get(ATTR_FEASIBLE, True))
-            feasible = feasible and all(c <= 0 for c in t.constraints)
+            constraints = t.constraints.values() if isinstance(t.constraints, dict) else t.constraints
+            feasible = feasible and all(float(c) <= 0 for c in constraints)
             mre = _combined_mre(t) if feasible else math.inf
             if key not in seen.scores or mre < seen.scores[key]:
                 seen.scores[key] = mre

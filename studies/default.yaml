@@ -35,7 +35,7 @@ evaluation: {validation_fraction: 0.2, split: kfold, n_folds: 5}
 space:
   max_count: 2
 search:
-  sampler: nsga2
+  sampler: local
   n_trials: 600
 baselines:
   paper_model_1: {sidewall_r: [A1, A3]}

@@ -28,7 +28,7 @@ evaluation: {validation_fraction: 0.2, split: kfold, n_folds: 5}
 space:
   max_count: 1
 search:
-  sampler: nsga2
+  sampler: local
   n_trials: 150
 baselines:
   paper_model_1: {sidewall_r: [A1, A3]}

@@ -33,7 +33,7 @@ def test_minimal_study_takes_documented_defaults(tmp_path: Path) -> None:
     config = load_config(write(tmp_path, {"search": {"n_trials": 5}}, "mine.yaml"))
     assert config.name == "mine"  # the file stem
     assert config.targets == ["Fx", "Fy"]
-    assert config.search.sampler == "nsga2"
+    assert config.search.sampler == "local"
     assert config.metric_names() == ["cost", "mre"]
     assert config.space.positions == list(POSITIONS)
     assert config.sensitivity.threshold == 0.6
