@@ -446,8 +446,14 @@ def make_sampler(
     seed: int,
     n_trials: int,
     population_size: int | None = None,
+    space: SearchSpace | None = None,
+    catalog: SensorCatalog | None = None,
 ) -> optuna.samplers.BaseSampler:
-    """A seeded sampler: ``nsga2`` (default), ``tpe``, ``random`` or ``gp``.
+    """A seeded sampler: ``nsga2`` (default), ``tpe``, ``random``, ``gp`` or ``local``.
+
+    ``local`` is :class:`placement.moves.LocalSearchSampler` (greedy cost-efficiency
+    path, then Pareto local search by sparse moves); it orders its moves by the
+    costs of ``catalog`` and reads ``space`` from the study's trials when not given.
 
     Raises
     ------
@@ -468,7 +474,11 @@ def make_sampler(
         except ImportError:
             raise ConfigError("search.sampler: 'gp' needs PyTorch; pip install torch, or use nsga2/tpe/random") from None
         return optuna.samplers.GPSampler(seed=seed, n_startup_trials=10)
-    raise ConfigError(f"search.sampler: unknown {name!r}; use nsga2, tpe, random or gp")
+    if name == "local":
+        from .moves import LocalSearchSampler
+
+        return LocalSearchSampler(space, catalog, seed=seed)
+    raise ConfigError(f"search.sampler: unknown {name!r}; use nsga2, tpe, random, gp or local")
 
 
 # --------------------------------------------------------------------------- study
@@ -916,7 +926,14 @@ def work(job: EngineJob) -> EngineStats:
             if job.storage is not None and spec.kind != "rdb"
             else open_storage(spec, heartbeat_interval=heartbeat, grace_period=options.grace_period, max_retry=options.max_retry, exclusive=job.exclusive)
         )
-        sampler = make_sampler(config.search.sampler, seed=worker_seed(config.seed, job.serial), n_trials=n_target, population_size=config.search.population_size)
+        sampler = make_sampler(
+            config.search.sampler,
+            seed=worker_seed(config.seed, job.serial),
+            n_trials=n_target,
+            population_size=config.search.population_size,
+            space=job.objective.space,
+            catalog=job.objective.catalog,
+        )
         study = optuna.load_study(study_name=config.name, storage=storage, sampler=sampler)
         trials = study.get_trials(deepcopy=False)
     except PlacementError:
@@ -1052,7 +1069,8 @@ def prepare_study(
     study, created, enqueued
         ``enqueued`` names the sets put in the queue (each distinct set once).
     """
-    sampler = make_sampler(config.search.sampler, seed=worker_seed(config.seed, 0), n_trials=config.search.n_trials, population_size=config.search.population_size)
+    # The creator's sampler only stores the study; the engines propose with their own.
+    sampler = optuna.samplers.RandomSampler(seed=worker_seed(config.seed, 0))
     enqueued: list[str] = []
     with lock:
         study, created = open_study(config, space, storage, sampler=sampler, fresh=fresh)

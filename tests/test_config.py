@@ -34,7 +34,7 @@ def test_minimal_study_takes_documented_defaults(tmp_path: Path) -> None:
     config = load_config(write(tmp_path, {"search": {"n_trials": 5}}, "mine.yaml"))
     assert config.name == "mine"  # the file stem
     assert config.targets == ["Fx", "Fy"]
-    assert config.search.sampler == "nsga2"
+    assert config.search.sampler == "local"
     assert config.metric_names() == ["cost", "mre"]
     assert config.space.positions == list(POSITIONS)
     assert config.sensitivity.threshold == 0.6
@@ -107,6 +107,7 @@ def test_dataset_source_resolves_relative_path_and_checks_channels(tmp_path: Pat
         "data": {"source": "dataset", "path": "data/rig.npz"},
         "space": {"positions": ["crown"], "types": ["accelerometer"], "axes": {"accelerometer": ["1", "3", "13"]}},
         "baselines": {"one": {"crown": ["A1"]}},
+        "sensitivity": {"source": "model"},
     }
     config = load_config(write(tmp_path, good))
     assert Path(config.data.path) == (tmp_path / "data" / "rig.npz").resolve()
@@ -143,7 +144,7 @@ BAD = [
     ("negative sd", {"sensitivity": {"inputs": {"slip_ratio": {"distribution": "normal", "mean": 0.05, "sd": -1}}}}, r"^sensitivity\.inputs\.slip_ratio\.sd: must be > 0, got -1$"),
     ("unknown input", {"sensitivity": {"inputs": {"slip": {"distribution": "uniform", "low": 0, "high": 1}}}}, r"^sensitivity\.inputs: unknown input 'slip'; did you mean 'slip_ratio'\?$"),
     ("unknown target", {"targets": ["Fw"]}, r"^targets: unknown force 'Fw'"),
-    ("bad sampler", {"search": {"sampler": "cmaes"}}, r"^search\.sampler: must be one of 'nsga2', 'tpe', 'random' or 'gp', got 'cmaes'$"),
+    ("bad sampler", {"search": {"sampler": "cmaes"}}, r"^search\.sampler: must be one of 'nsga2', 'tpe', 'random', 'gp' or 'local', got 'cmaes'$"),
     ("baseline outside space", {"space": {"types": ["accelerometer"]}}, r"^baselines\.paper_model_2\.sidewall_l: sensor type displacement is not in space\.types"),
     ("baseline response", {"baselines": {"m": {"crown": ["A4"]}}}, r"^baselines\.m\.crown: unknown response 'A4'; did you mean 'A3'\?$"),
     ("baseline count", {"baselines": {"m": {"crown": {"responses": ["A1"], "count": 3}}}}, r"^baselines\.m\.crown\.count: 3 exceeds space\.max_count 1"),

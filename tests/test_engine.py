@@ -99,12 +99,15 @@ def _streams(seed: int) -> dict[str, object]:
     spec.update(seed=seed)
     spec["data"]["design"] = {"name": "extended", "n": 40}
     spec["sensitivity"] = {"selection": "none"}  # indices come from the Gauss design, which has no random stream
+    # NSGA-II's first generation is drawn from its seed; the local-search sampler starts
+    # with a greedy, seed-free path (its randomness comes later, in its moves).
+    spec.setdefault("search", {})["sampler"] = "nsga2"
     config = parse_config(spec, check_data=False)
     signals, _ = load_data(config)
     evaluator = build_evaluator(config, signals, None)
     one = config.baseline_sets()["paper_model_1"]
     space = search.SearchSpace.from_config(config.space)
-    sampler = search.make_sampler(config.search.sampler, seed=worker_seed(config.seed, 0), n_trials=100, population_size=None)
+    sampler = search.make_sampler(config.search.sampler, seed=worker_seed(config.seed, 0), n_trials=100, population_size=None, space=space, catalog=config.catalog())
     study = optuna.create_study(directions=["minimize", "minimize"], sampler=sampler)
     first = study.ask()
     space.suggest(first)
