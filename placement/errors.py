@@ -13,6 +13,7 @@ __all__ = [
     "PlacementError",
     "ConfigError",
     "DataError",
+    "MachineFault",
     "StorageFault",
     "PlacementWarning",
     "SensitivityWarning",
@@ -33,17 +34,27 @@ class DataError(PlacementError, ValueError):
     """Input data (conditions, a dataset file, an import) is invalid; the message names where."""
 
 
-class StorageFault(OSError):
-    """The study storage failed under a running study (disk full, permission, database gone).
+class MachineFault(OSError):
+    """The machine failed a running study (workers killed faster than they could be replaced).
 
-    A fault of the machine, not of the user's input: the CLI prints its one-line
-    message and exits with status 1.  The trial being written is not finished
-    and a rerun of the same command runs it again.
+    Not the user's input: the CLI prints the one-line message and exits with
+    status 1; every finished trial is stored and a rerun continues.
     """
 
     def __init__(self, message: str) -> None:
         super().__init__(message)
         self.strerror = message
+
+
+class StorageFault(MachineFault):
+    """The study storage failed under a running study (disk full, permission, database gone).
+
+    The trial being written is not finished and a rerun of the same command runs
+    it again.
+    """
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
         #: Whether the cause was recognised (disk full, permission, database gone).
         self.known = True
 

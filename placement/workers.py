@@ -42,7 +42,7 @@ from typing import Any, Sequence
 import optuna
 
 from .config import StudyConfig
-from .errors import PlacementError, StorageFault
+from .errors import MachineFault, PlacementError, StorageFault
 from .search import Best, EngineJob, EngineStats, Objective, WorkerOptions, claim_serials, counted_trials, local_owner_dead, work
 from .storage import ATTR_WORKER, StorageSpec, StudyLock, dispose, fail_lost_trials
 
@@ -129,9 +129,11 @@ def supervise(
         A worker's storage failed (one line).
     PlacementError
         A worker met a user error (one line).
+    MachineFault
+        The workers were killed more often than ``max_restarts`` allows and
+        stopped short of the trial count (one line).
     RuntimeError
-        A worker failed otherwise (its traceback), or the workers stopped short
-        of the trial count.
+        A worker failed otherwise (its traceback).
     """
     ctx = mp.get_context(_start_method())
     results = ctx.Queue()
@@ -234,7 +236,7 @@ def supervise(
             raise PlacementError(str(failure.error).splitlines()[0])
         raise RuntimeError(f"worker {failure.serial} failed:\n{failure.error}")
     if (n_done := len(counted_trials(study.get_trials(deepcopy=False)))) < n_target:
-        raise RuntimeError(
+        raise MachineFault(
             f"workers stopped with {n_done} of {n_target} trials finished ({restarts} replaced after being killed); "
             "every finished trial is stored: run the same command again to continue"
         )

@@ -250,3 +250,46 @@ def test_a_disk_that_fills_mid_study_stops_in_one_line_and_the_rerun_completes(t
     failed = trials[trials["state"] == "FAIL"]
     assert failed["reason"].fillna("").map(lambda r: r == "" or r.startswith(("undefined", "empty", "lost"))).all(), failed
     assert not failed[failed["config_key"].fillna("").ne("")]["reason"].fillna("").eq("").any(), failed
+
+
+def test_an_interrupted_two_worker_run_counts_its_lost_trial_apart(tmp_path: Path) -> None:
+    """Ctrl-C mid-trial: the trial is lost (retried), never an undefined error; the rerun completes."""
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    path = study_file(tmp_path, "intr", n_trials=16)
+    env = {**os.environ, search.TRIAL_DELAY_ENV: "0.4", "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "placement.run", str(path), "--out", str(out), "--workers", "2", "--no-progress", "--quiet"],
+        cwd=ROOT,
+        env=env,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            with contextlib.suppress(Exception):
+                trials = journal_study(out / "study.journal", "intr").trials
+                if sum(t.state.is_finished() for t in trials) >= 4 and any(t.state == optuna.trial.TrialState.RUNNING for t in trials):
+                    break
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        err = proc.communicate(timeout=60)[1]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "run the same command again to resume" in err and "Traceback" not in err
+    status, text = run_cli(str(path), "--out", str(out), "--workers", "2")
+    assert status == 0, text
+    trials = pd.read_csv(out / "trials.csv")
+    assert len(finished(trials)) == 16 and sorted(trials["number"]) == list(range(len(trials)))
+    reason = trials["reason"].fillna("")
+    lost = trials[reason.str.startswith("lost")]
+    assert len(lost) >= 1 and (lost["state"] == "FAIL").all() and lost["config_key"].fillna("").eq("").all()
+    undefined = int(((trials["state"] == "FAIL") & ~reason.str.startswith("lost")).sum())
+    summary = (out / "summary.md").read_text()
+    assert f"**Undefined errors**: {undefined} trial" in summary
+    assert f"**Lost trials**: {len(lost)} trial" in summary
