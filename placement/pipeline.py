@@ -256,7 +256,7 @@ def run_study(
     else:
         data_text = str(stored.study.user_attrs.get("data", f"{config.data.source} (not reloaded for --report-only)"))
     timings["data"] = time.perf_counter() - t
-    say(f"data: {data_text} ({timings['data']:.1f} s)")
+    say(f"data: {data_text} ({timings['data']:.1f} s)" if signals is not None else f"data: {data_text} (as stored with the study; not reloaded for --report-only)")
 
     # 2. sensitivity: indices for selection, the map for the report ------------
     t = time.perf_counter()
