@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Mapping, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import ConfigError, DataError
 from .outputs import check_out_path
@@ -44,6 +44,7 @@ __all__ = [
     "EvaluationConfig",
     "SearchConfig",
     "ReportConfig",
+    "RobustnessConfig",
     "UniformInput",
     "NormalInput",
     "LogNormalInput",
@@ -251,6 +252,13 @@ class SensitivityConfig(_Model):
         return value
 
 
+def _fz_driving(sensitivity: Mapping[str, Any]) -> list[str]:
+    """Fz's driving inputs in a raw ``sensitivity`` mapping (``[load_N]`` unless it says otherwise)."""
+    driving = sensitivity.get("driving_inputs")
+    value = driving.get("Fz") if isinstance(driving, dict) else None
+    return list(value) if isinstance(value, list) else ["load_N"]
+
+
 # -------------------------------------------------------------------------- sensors
 
 
@@ -386,17 +394,108 @@ class FeaturesConfig(_Model):
 # --------------------------------------------------------------------------- search
 
 
+#: Objectives a list in ``search.objectives`` may name besides ``cost`` and ``mre_<F>``.
+LIST_OBJECTIVES: tuple[str, ...] = ("mre", "mre_one_lost")
+
+
 class SearchConfig(_Model):
-    """The outer optuna search."""
+    """The outer optuna search.
+
+    ``objectives`` is ``combined`` (cost and ``mre``), ``per_force`` (cost and one
+    ``mre_<F>`` per target) or a list starting with ``cost``, e.g. ``[cost, mre,
+    mre_one_lost]`` (a three-way front; ``placement.robustness``).
+    """
 
     sampler: Literal["nsga2", "tpe", "random", "gp"] = "nsga2"
     n_trials: int = Field(200, ge=1)
     population_size: int | None = Field(None, ge=2)
-    objectives: Literal["combined", "per_force"] = "combined"
+    objectives: Union[Literal["combined", "per_force"], list[str]] = "combined"
     budget: float | None = Field(None, gt=0)
     max_mre: float | None = Field(None, gt=0)
+    max_mre_one_lost: float | None = Field(None, gt=0)
+    min_update_hz: float | None = Field(None, gt=0)
+    update_speed_kmh: float = Field(100.0, gt=0)
     n_sparse: int = Field(6, ge=0)
     storage: str | None = None
+
+    @field_validator("objectives")
+    @classmethod
+    def _known_objectives(cls, value: Any) -> Any:
+        if isinstance(value, str):
+            return value
+        if len(value) < 2 or value[0] != "cost" or len(set(value)) != len(value):
+            raise ValueError(f"a list must start with cost and name at least one distinct error after it, got {_preview(value)}; e.g. [cost, mre, mre_one_lost]")
+        for name in value[1:]:
+            if name not in LIST_OBJECTIVES and not re.fullmatch(r"mre_F[xyz]", name):
+                raise ValueError(f"unknown objective {_preview(name)}; {_closest(name, (*LIST_OBJECTIVES, 'mre_Fx', 'mre_Fy', 'mre_Fz'))}")
+        return value
+
+
+class UniformTolerance(_Model):
+    """A uniform relative deviation from the nominal value (``low: -0.05, high: 0.05`` = ±5 %)."""
+
+    distribution: Literal["uniform"]
+    low: float = Field(ge=-0.5, le=0.5)
+    high: float = Field(ge=-0.5, le=0.5)
+
+
+class NormalTolerance(_Model):
+    """A normal relative deviation from the nominal value (``sd: 0.03`` = 3 %)."""
+
+    distribution: Literal["normal"]
+    sd: float = Field(ge=0.0, le=0.1)
+
+
+ToleranceSpec = Annotated[Union[UniformTolerance, NormalTolerance], Field(discriminator="distribution")]
+_TOLERANCE_CLASSES: dict[str, type[_Model]] = {"uniform": UniformTolerance, "normal": NormalTolerance}
+
+
+def _default_spread() -> dict[str, Any]:
+    from .robustness import DEFAULT_SPREAD
+
+    return {
+        k: UniformTolerance(distribution="uniform", low=t.low, high=t.high)
+        if t.distribution == "uniform"
+        else NormalTolerance(distribution="normal", sd=t.sd)
+        for k, t in DEFAULT_SPREAD.items()
+    }
+
+
+class RobustnessConfig(_Model):
+    """Tire variants of the same line for the transfer error (``placement.robustness``).
+
+    ``variants`` tires are drawn from ``spread``: per parameter of the embedded
+    ``TireModel`` (or ``pressure_MPa``, an inflation drift of the conditions) a
+    relative tolerance.  Only a model-source study has a tire to vary.
+    """
+
+    variants: int = Field(0, ge=0, le=100)
+    spread: dict[str, ToleranceSpec] = Field(default_factory=_default_spread)
+
+    @field_validator("spread")
+    @classmethod
+    def _known_parameters(cls, value: dict[str, Any]) -> dict[str, Any]:
+        import dataclasses
+
+        from .robustness import CONDITION_KEYS
+        from .tire import TireModel
+
+        names = [f.name for f in dataclasses.fields(TireModel) if f.type in ("float", float)] + list(CONDITION_KEYS)
+        for k, spec in value.items():
+            if k not in names:
+                raise ValueError(f"unknown tire parameter {_preview(k)}; {_closest(k, names)}")
+            if isinstance(spec, UniformTolerance) and spec.high < spec.low:
+                raise ValueError(f"{_key(k)}: high must be >= low, got low={spec.low}, high={spec.high}")
+        return value
+
+    def tolerances(self) -> dict[str, Any]:
+        """``spread`` as :class:`placement.robustness.Tolerance` objects."""
+        from .robustness import Tolerance
+
+        return {
+            k: Tolerance("uniform", v.low, v.high) if isinstance(v, UniformTolerance) else Tolerance("normal", sd=v.sd)
+            for k, v in self.spread.items()
+        }
 
 
 class ReportConfig(_Model):
@@ -427,6 +526,23 @@ class StudyConfig(_Model):
     search: SearchConfig = SearchConfig()
     baselines: dict[str, dict[str, Any]] = Field(default_factory=lambda: {k: {p: list(r) for p, r in v.items()} for k, v in PAPER_BASELINES.items()})
     report: ReportConfig = ReportConfig()
+    robustness: RobustnessConfig = RobustnessConfig()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_targets(cls, raw: Any) -> Any:
+        # Fz by default where it can be learnt: the extended design varies the load
+        # (the paper's holds it at 4821 N), and MDRM selection needs the load among
+        # the sensitivity inputs to score features for it (or no selection at all).
+        if not isinstance(raw, dict) or "targets" in raw:
+            return raw
+        data = raw.get("data") if isinstance(raw.get("data"), dict) else {}
+        design = data.get("design") if isinstance(data.get("design"), dict) else {}
+        sens = raw.get("sensitivity") if isinstance(raw.get("sensitivity"), dict) else {}
+        inputs = sens.get("inputs") if isinstance(sens.get("inputs"), dict) else {}
+        extended = data.get("source", "model") == "model" and design.get("name", "extended") == "extended"
+        learnable = sens.get("selection", "mdrm") == "none" or all(i in inputs for i in _fz_driving(sens))
+        return {**raw, "targets": ["Fx", "Fy", "Fz"] if extended and learnable else ["Fx", "Fy"]}
 
     @field_validator("name")
     @classmethod
@@ -477,7 +593,9 @@ class StudyConfig(_Model):
         return out
 
     def metric_names(self) -> list[str]:
-        """Objective names in order: ``cost`` then ``mre`` or one ``mre_<F>`` per target."""
+        """Objective names in order: ``cost`` then ``mre``, one ``mre_<F>`` per target, or the listed ones."""
+        if isinstance(self.search.objectives, list):
+            return list(self.search.objectives)
         if self.search.objectives == "combined":
             return ["cost", "mre"]
         return ["cost"] + [f"mre_{f}" for f in self.targets]
@@ -557,6 +675,13 @@ def _walk_unknown(raw: Any, model: Any, path: str) -> None:
                 got = f"got {_preview(kind)}" if "distribution" in raw else "got none"
                 raise ConfigError(f"{path}.distribution: must be one of uniform, normal, lognormal, {got}; e.g. {{distribution: uniform, low: 0, high: 0.1}}")
             _walk_unknown(raw, _INPUT_CLASSES[kind], path)
+            return
+        if isinstance(raw, Mapping) and all(a in _TOLERANCE_CLASSES.values() for a in args):
+            kind = raw.get("distribution")
+            if kind not in _TOLERANCE_CLASSES:
+                got = f"got {_preview(kind)}" if "distribution" in raw else "got none"
+                raise ConfigError(f"{path}.distribution: must be one of uniform, normal, {got}; e.g. {{distribution: uniform, low: -0.05, high: 0.05}}")
+            _walk_unknown(raw, _TOLERANCE_CLASSES[kind], path)
             return
         for a in args:
             if isinstance(a, type) and issubclass(a, BaseModel) and isinstance(raw, Mapping):
@@ -677,9 +802,28 @@ def _check_semantics(config: StudyConfig) -> None:
                 raise ConfigError(f"{where}.{p.position}: axes {axes} of {p.sensor} are not in space.axes.{p.sensor}; allow them or change the baseline")
             if p.count > space.count_limit(p.position):
                 raise ConfigError(f"{where}.{p.position}.count: {p.count} exceeds space.max_count {space.count_limit(p.position)} there; raise max_count")
+    for name in config.metric_names()[1:]:
+        if name.startswith("mre_F") and name[4:] not in config.targets:
+            raise ConfigError(f"search.objectives: {name} is not an error of a target ({config.targets}); add {name[4:]} to targets or drop it")
+    _check_robustness(config)
     _check_estimator(config.estimator)
     _check_data(config)
     _check_sensitivity_runs(config)
+
+
+def _check_robustness(config: StudyConfig) -> None:
+    """Every variant the tolerances allow must be a tire the model accepts (checked at the extremes)."""
+    if not config.robustness.variants or config.data.source != "model":
+        return
+    from .robustness import variant_model
+
+    tolerances = config.robustness.tolerances()
+    for k, t in tolerances.items():
+        for d in t.extremes():
+            try:
+                variant_model({k: d})
+            except ConfigError as exc:
+                raise ConfigError(f"robustness.spread.{k}: {str(exc).split(': ', 1)[-1]}") from None
 
 
 def _check_estimator(params: Mapping[str, Any]) -> None:

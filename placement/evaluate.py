@@ -442,6 +442,7 @@ class Evaluator:
         self._results: dict[str, EvaluationResult] = {}
         self._fits: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[dict[str, float], Counter, np.ndarray]] = {}
         self._validated: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[dict[str, float], np.ndarray, Counter]] = {}
+        self._pool_models: dict[tuple[str, tuple[tuple[str, int], ...]], BaseEstimator] = {}
         self._blas: Any = None
         if s.blas_threads is not None:
             from threadpoolctl import ThreadpoolController
@@ -797,6 +798,89 @@ class Evaluator:
         )
         self._results[result.key] = result
         return result
+
+    def with_signals(self, signals: Signals) -> "Evaluator":
+        """A feature source for other signals of the same conditions, measured the same way.
+
+        The returned evaluator has this one's catalog and settings (so the same
+        pool/validation split, the same noise streams and windows) but reads
+        ``signals``, e.g. the same conditions simulated on another tire of the line
+        (:mod:`placement.robustness`).  It selects nothing (``selection="none"``):
+        pass it to :meth:`score_on`, which uses this evaluator's selection and fits.
+
+        Raises
+        ------
+        DataError
+            ``signals`` with another number of conditions or other channels.
+        """
+        import dataclasses
+
+        if len(signals) != len(self.signals) or tuple(signals.channels) != tuple(self.signals.channels):
+            raise DataError(
+                f"Evaluator.with_signals: expected {len(self.signals)} conditions with the same channels, got {len(signals)}"
+            )
+        return Evaluator(signals, self.catalog, dataclasses.replace(self.settings, selection="none"), estimator=self._estimator)
+
+    def score_on(self, sensor_set: SensorSet, source: "Evaluator") -> dict[str, float]:
+        """The set's estimator, fitted on this pool, scored on ``source``'s validation block.
+
+        Each target's network is fitted exactly as for ``mre_validation`` (the
+        features this evaluator selects, refit on the whole pool, a NaN reading
+        replaced by its pool median) and predicts the validation rows of
+        ``source`` (an evaluator from :meth:`with_signals`), whose true forces
+        are the reference.  With ``source`` built on this evaluator's own signals
+        the result equals the validated error exactly.
+
+        Returns
+        -------
+        dict
+            ``mre`` (%, mean over targets) and ``mre_<F>`` (%); NaN where a target
+            has no feature or there is no validation block.
+        """
+        from .metrics import force_metrics
+
+        result = self.evaluate(sensor_set)
+        out: dict[str, float] = {}
+        if not self._val.size:
+            out = {f"mre_{t}": math.nan for t in self.settings.targets}
+            return {"mre": math.nan, **out}
+        own = self.feature_table(sensor_set)
+        # A column depends on its name and on how many sensors' passages it averages.
+        counts = {(p, r): (c if self.settings.noise else 0) for p, r, c in sensor_set.channels(self.catalog)}
+        other = source.feature_table(sensor_set)
+        pool, val = self._pool, self._val
+        y_val = source.signals.forces.loc[:, list(self.settings.targets)].to_numpy(dtype=float)[val]
+        with self._blas_limit(), warnings.catch_warnings():
+            warnings.simplefilter("ignore", PlacementWarning)
+            for j, t in enumerate(self.settings.targets):
+                names = list(result.features[t])
+                if not names:
+                    out[f"mre_{t}"] = math.nan
+                    continue
+                Xc = own.loc[:, names].to_numpy(dtype=float)
+                Xv = other.loc[:, names].to_numpy(dtype=float)[val]
+                missing = ~np.isfinite(Xv)
+                if missing.any():
+                    Xv = np.where(missing, np.median(Xc[pool], axis=0)[None, :], Xv)
+                model = self._pool_model(t, j, [(n, counts[tuple(n.split(".", 2)[:2])]) for n in names], Xc)
+                pred = np.asarray(model.predict(Xv), dtype=float).reshape(-1)
+                metrics = force_metrics(y_val[:, j], pred, reference=self._y[pool, j], threshold=self.settings.mre_threshold)
+                out[f"mre_{t}"] = float(metrics["mre"])
+        out["mre"] = float(np.mean([out[f"mre_{t}"] for t in self.settings.targets]))
+        return out
+
+    def _pool_model(self, target: str, j: int, tags: list[tuple[str, int]], Xc: np.ndarray) -> BaseEstimator:
+        """Target ``j``'s estimator fitted on the whole pool on the columns of ``Xc``.
+
+        Cached by the columns' (feature name, sensor count) tags, like the fits.
+        """
+        key = (target, tuple(tags))
+        model = self._pool_models.get(key)
+        if model is None:
+            model = clone(self._estimator)
+            model.fit(Xc[self._pool], self._y[self._pool, j])
+            self._pool_models[key] = model
+        return model
 
     def _blas_limit(self) -> Any:
         """Context limiting BLAS to ``settings.blas_threads`` (a no-op with None)."""

@@ -265,7 +265,7 @@ def run_study(
     """
     import optuna
 
-    from . import search
+    from . import robustness, search
     from .report.tables import baselines_frame, features_frame, pareto_frame, trial_row, trials_frame
 
     say = log or (lambda _msg: None)
@@ -321,6 +321,7 @@ def run_study(
         metric_names=config.metric_names(),
         budget=config.search.budget,
         max_mre=config.search.max_mre,
+        extras=robustness.SearchExtras.from_config(config),
     )
 
     # 4. storage and search (the first writes) -----------------------------------
@@ -373,6 +374,7 @@ def run_study(
                 attrs = objective._answer(s, -1).attrs
                 rows[name] = {"number": pd.NA, **trial_row(attrs, targets=config.targets)}
     base = baselines_frame(rows, pareto, objectives=objectives, reference=_paper_reference(baselines))
+    pareto, base, robust_facts = robustness.report_tables(config, evaluator, pareto, base, log=say)
 
     notes: list[str] = []
     validation = None
@@ -425,6 +427,7 @@ def run_study(
             "data_source": config.data.source,
             "max_mre": config.search.max_mre,
             "threshold": config.sensitivity.threshold,
+            "robustness": robust_facts,
         }
         text = summary_markdown(
             name=config.name,

@@ -55,6 +55,7 @@ from optuna.trial import FrozenTrial, TrialState
 from .config import AXIS_SUBSETS, SpaceConfig, StudyConfig
 from .errors import ConfigError
 from .names import POSITIONS
+from .robustness import SEARCH_VALUES
 from .sensors import Placement, SensorCatalog, SensorSet
 
 __all__ = [
@@ -85,6 +86,8 @@ ATTR_ENQUEUED = "enqueued_as"
 _TRIAL_OWN_ATTRS: frozenset[str] = frozenset({ATTR_DUPLICATE, ATTR_ENQUEUED})
 #: Top-level user attributes copied from the evaluation for optuna-dashboard.
 VALIDATION_ATTRS = ("mre_pool_sd", "mre_validation", "mre_validation_lo", "mre_validation_hi")
+#: Robustness attributes copied likewise (placement.robustness).
+ROBUSTNESS_ATTRS = ("update_hz", "mre_one_lost", "mre_one_lost_pool")
 
 
 # ----------------------------------------------------------------------- the space
@@ -254,6 +257,9 @@ class Objective:
         Euro; constraint ``cost − budget ≤ 0``.
     max_mre : float, optional
         Constraint on the combined ``mre`` (in %): ``mre − max_mre ≤ 0``.
+    extras : placement.robustness.SearchExtras, optional
+        Adds ``update_hz`` and (when asked) the one-lost errors to every trial, and
+        their constraints ``min_update_hz`` / ``max_mre_one_lost``.
     """
 
     def __init__(
@@ -265,7 +271,9 @@ class Objective:
         metric_names: Sequence[str] = ("cost", "mre"),
         budget: float | None = None,
         max_mre: float | None = None,
+        extras: Any = None,
     ) -> None:
+        self.extras = extras  # placement.robustness.SearchExtras: update rate, one-lost fallbacks
         self.evaluator = evaluator
         self.space = space
         self.catalog = catalog
@@ -302,9 +310,14 @@ class Objective:
         result = self.evaluator.evaluate(sensor_set)
         self.n_evaluated += 1
         metrics = {k: float(v) for k, v in result.metrics.items()}
-        values = [float(result.cost)] + [metrics.get(m, float("nan")) for m in self.metric_names[1:]]
+        if self.extras is not None:
+            metrics.update(self.extras.metrics(self.evaluator, sensor_set, result))
+        # An objective may read another metric (mre_one_lost: the fallbacks' pool score).
+        values = [float(result.cost)] + [metrics.get(SEARCH_VALUES.get(m, m), float("nan")) for m in self.metric_names[1:]]
         ok = all(math.isfinite(v) for v in values) and math.isfinite(metrics.get("mre", float("nan")))
         constraints = self._constraints(float(result.cost), metrics.get("mre"))
+        if self.extras is not None:
+            constraints.update(self.extras.constraints(metrics))
         attrs.update(
             {
                 ATTR_COST: float(result.cost),
@@ -312,6 +325,7 @@ class Objective:
                 # Beside the search's own score, for the dashboard: the validated error of the
                 # same set (never an objective or a constraint: the search does not see it).
                 **{k: _clean(metrics[k]) for k in VALIDATION_ATTRS if k in metrics},
+                **{k: _clean(metrics[k]) for k in ROBUSTNESS_ATTRS if k in metrics},
                 ATTR_FEASIBLE: bool(ok and all(c <= 0 for c in constraints.values())),
                 ATTR_RESULT: _clean(
                     {

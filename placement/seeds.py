@@ -15,8 +15,9 @@ __all__ = ["STREAMS", "study_seeds"]
 #: The named streams, in spawn order (append only).
 #: ``design``: the training design's sampling; ``evaluation``: the search pool's
 #: splits and sensor noise; ``validation``: the pool/validation split, the
-#: validation block's own sensor noise and the bootstrap resamples.
-STREAMS: tuple[str, ...] = ("design", "evaluation", "validation")
+#: validation block's own sensor noise and the bootstrap resamples; ``tire_variants``:
+#: the tolerances drawn for the tires of the same line (``placement.robustness``).
+STREAMS: tuple[str, ...] = ("design", "evaluation", "validation", "tire_variants")
 
 
 def study_seeds(seed: int) -> dict[str, int]:

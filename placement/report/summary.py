@@ -50,6 +50,7 @@ import numpy as np
 import pandas as pd
 
 from .tables import VALIDATION, has_validation, short_names
+from ..names import NOMINAL_ROLLING_RADIUS_M
 
 __all__ = [
     "budget_levels",
@@ -486,6 +487,88 @@ def _baselines_section(baselines: pd.DataFrame, front: pd.DataFrame, targets: Se
     return lines
 
 
+def _tolerance_text(name: str, a: Any, b: Any) -> str:
+    """``contact_length_m ±5 %``, ``outer_radius_m −1…0 %`` or ``x sd 3 %``."""
+    if a == "sd":
+        return f"{name} sd {100 * float(b):g} %"
+    lo, hi = 100 * float(a), 100 * float(b)
+    return f"{name} ±{hi:g} %" if math.isclose(-lo, hi) else f"{name} {lo:+g}…{hi:+g} %"
+
+
+def _lost_text(v: Any) -> str:
+    """A one-lost error: ``inf`` means losing the sensor leaves no estimate."""
+    x = _num(v)
+    if x == math.inf:
+        return "no estimate"
+    return _pct(x)
+
+
+def robustness_section(front: pd.DataFrame, baselines: pd.DataFrame, facts: Mapping[str, Any] | None) -> list[str]:
+    """``## On the road``: update rate, one sensor lost, another tire of the line (``placement.robustness``)."""
+    if not facts:
+        return []
+    speed = _num(facts.get("speed_kmh"))
+    lines = [
+        "## On the road: a lost sensor, the update rate, another tire of the line",
+        "",
+        f"- **Update rate** `update_hz` at {speed:g} km/h: an estimate needs a fresh contact passage of every placement the "
+        "estimator uses; `count` sensors around the circumference pass `count` times per revolution, so the rate is the least "
+        f"count over the used placements × V / (2π · {NOMINAL_ROLLING_RADIUS_M:.4f} m) (nominal rolling radius).",
+        "- **One sensor lost** `mre_one_lost` (worst case over the lost sensor) and `mre_one_lost_mean`: each sensor is lost in "
+        "turn and a fallback estimator is trained on the rest (refit on the pool, validated on the block); two sensors at one "
+        "position lose one of them. *no estimate*: a set of one sensor has no redundancy (or a loss leaves a force without a usable feature).",
+    ]
+    why = str(facts.get("transfer") or "")
+    if why:
+        lines.append(f"- **Another tire of the line**: not computed: {why}.")
+    else:
+        spread = facts.get("spread") or {}
+        parts = ", ".join(_tolerance_text(k, a, b) for k, (a, b) in spread.items())
+        lines.append(
+            f"- **Another tire of the line** `mre_transfer` (mean over {facts.get('variants')} tire variants) and "
+            f"`mre_transfer_worst`: the validation conditions simulated on tires drawn from the tolerances ({parts}), same sensor "
+            "noise, scored with the estimator trained on the nominal tire. *keeps*: the mean transfer error stays inside the "
+            "set's validated 95 % interval; *nominal-fit*: it does not (the set was fitting the nominal tire)."
+        )
+    limits = []
+    if facts.get("max_mre_one_lost") is not None:
+        limits.append(f"`mre_one_lost` ≤ {_num(facts['max_mre_one_lost']):g} % (on the fallbacks' pool score)")
+    if facts.get("min_update_hz") is not None:
+        limits.append(f"`update_hz` ≥ {_num(facts['min_update_hz']):g} Hz")
+    if limits:
+        lines.append("- The search required " + " and ".join(limits) + ".")
+    lines.append("")
+    rows = []
+    for label, frame, name_col in (("front", front, "short_name"), ("baseline", baselines, "name")):
+        if frame is None or frame.empty or "update_hz" not in frame.columns:
+            continue
+        for _, r in frame.iterrows():
+            row = {
+                "set": r.get(name_col, ""),
+                "cost": _eur(r.get("cost")),
+                "validated MRE": _pct(r.get(VALIDATION)),
+                "update": "–" if not math.isfinite(_num(r.get("update_hz"))) else f"{_num(r.get('update_hz')):.1f} Hz",
+                "one lost (worst)": _lost_text(r.get("mre_one_lost")),
+                "worst loss": r.get("lost_worst", ""),
+                "one lost (mean)": _lost_text(r.get("mre_one_lost_mean")),
+            }
+            if not why:
+                row["other tire (mean / worst)"] = f"{_pct(r.get('mre_transfer'))} / {_pct(r.get('mre_transfer_worst'))}"
+                row["verdict"] = r.get("transfer_verdict", "")
+            rows.append(row)
+    if rows:
+        lines.append(_md_table(pd.DataFrame(rows)))
+    if not why and not front.empty and "transfer_verdict" in front.columns:
+        keeps = [str(n) for n, v in zip(front["short_name"], front["transfer_verdict"]) if v == "keeps"]
+        fits = [str(n) for n, v in zip(front["short_name"], front["transfer_verdict"]) if v == "nominal-fit"]
+        lines += [
+            f"Front sets that keep their accuracy on the other tires: {', '.join(keeps) or 'none'}; "
+            f"fitting the nominal tire: {', '.join(fits) or 'none'}.",
+            "",
+        ]
+    return lines
+
+
 def _steps_section(front: pd.DataFrame, error: str) -> list[str]:
     steps = improvement_steps(front, error=error)
     if steps.empty:
@@ -668,6 +751,7 @@ def summary_markdown(
         ]
     lines += ["## Where the baselines stand" + (" (validated)" if validated else ""), ""]
     lines += _baselines_section(baselines, front, targets, VALIDATION if has_validation(baselines) else "mre")
+    lines += robustness_section(front, baselines, facts.get("robustness"))
     lines += ["## What the next euro buys" + (" (validated)" if validated else ""), ""]
     lines += _steps_section(front, error) if len(front) else ["Nothing: the front is empty (see above).", ""]
     lines += [

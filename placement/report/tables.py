@@ -38,6 +38,7 @@ __all__ = [
     "VALIDATION",
     "has_validation",
     "validated_column",
+    "objective_column",
     "short_names",
     "order_columns",
     "features_frame",
@@ -61,6 +62,17 @@ VALIDATION = "mre_validation"
 _ID_COLUMNS = ("rank", "short_name", "name", "number", "state")
 # Columns that describe the set in words or keys: right after the numbers a manager reads.
 _SET_COLUMNS = ("description", "n_sensors", "n_channels", "feasible", "config_key")
+# Robustness numbers (placement.robustness), right after the validated errors they qualify.
+_ROBUSTNESS_COLUMNS = (
+    "update_hz",
+    "mre_one_lost",
+    "mre_one_lost_mean",
+    "lost_worst",
+    "mre_transfer",
+    "mre_transfer_worst",
+    "transfer_verdict",
+    "mre_one_lost_pool",
+)
 # Baseline verdict and reference columns (baselines.csv), after the set.
 _VERDICT_PREFIXES = ("on_front", "dominated_", "paper_")
 
@@ -70,11 +82,28 @@ def has_validation(frame: pd.DataFrame) -> bool:
     return VALIDATION in frame.columns and bool(np.isfinite(pd.to_numeric(frame[VALIDATION], errors="coerce")).any())
 
 
+def objective_column(objective: str) -> str:
+    """The column holding an objective's search value: the pool score.
+
+    ``mre_one_lost`` is searched on its fallbacks' pool score ``mre_one_lost_pool``
+    (``placement.robustness.SEARCH_VALUES``); every other objective is its own column.
+    """
+    from ..robustness import SEARCH_VALUES
+
+    return SEARCH_VALUES.get(objective, objective)
+
+
 def validated_column(objective: str) -> str:
     """The validated counterpart of an error objective: ``mre`` → ``mre_validation``, ``mre_Fx`` → ``mre_validation_Fx``.
 
-    Objectives that are not errors (``cost``) are returned unchanged.
+    Objectives that are not errors (``cost``) are returned unchanged, and so is
+    ``mre_one_lost``, which is the validated one-lost error (its pool score is
+    :func:`objective_column`).
     """
+    from ..robustness import SEARCH_VALUES
+
+    if objective in SEARCH_VALUES:
+        return objective
     if objective == "mre":
         return VALIDATION
     if objective.startswith("mre_"):
@@ -132,7 +161,7 @@ def order_columns(frame: pd.DataFrame, *, targets: Sequence[str] | None = None) 
     for f in targets:
         validated += [f"{VALIDATION}_{f}", f"{VALIDATION}_{f}_lo", f"{VALIDATION}_{f}_hi"]
     metrics = [f"{m}_{f}" for m in METRIC_ORDER for f in targets]
-    first = [*_ID_COLUMNS, "cost", *validated, "mre", "mre_pool_sd", *metrics, *_SET_COLUMNS]
+    first = [*_ID_COLUMNS, "cost", *validated, *_ROBUSTNESS_COLUMNS, "mre", "mre_pool_sd", *metrics, *_SET_COLUMNS]
     head = [c for c in first if c in cols]
     verdicts = [c for c in cols if c not in head and c.startswith(_VERDICT_PREFIXES)]
     features = [c for c in cols if c.startswith("features_")]
@@ -201,6 +230,9 @@ def trial_row(attrs: Mapping[str, Any], *, targets: Sequence[str]) -> dict[str, 
         for f in targets:
             row[f"{m}_{f}"] = _f(metrics.get(f"{m}_{f}"))
     row["mre_pool_sd"] = _f(metrics.get("mre_pool_sd"))
+    # Filled for every trial when the search computes them (placement.robustness), else NaN.
+    for name in ("update_hz", "mre_one_lost", "mre_one_lost_mean", "mre_one_lost_pool"):
+        row[name] = _f(metrics.get(name))
     for suffix in ("", "_lo", "_hi"):
         row[f"mre_validation{suffix}"] = _f(metrics.get(f"mre_validation{suffix}"))
     for f in targets:
@@ -315,11 +347,12 @@ def pareto_frame(trials: pd.DataFrame, *, objectives: Sequence[str]) -> pd.DataF
         (``P<rank>``), in :func:`order_columns` order.  Empty (with the
         columns) when no trial is feasible.
     """
+    cols = [objective_column(o) for o in objectives]
     ok = trials[(trials["state"] == "COMPLETE") & trials["feasible"].astype(bool)]
-    ok = ok[np.isfinite(ok[list(objectives)].to_numpy(dtype=float)).all(axis=1)]
+    ok = ok[np.isfinite(ok[cols].to_numpy(dtype=float)).all(axis=1)]
     ok = ok.sort_values("number").drop_duplicates("config_key", keep="first")
-    mask = non_dominated(ok[list(objectives)].to_numpy(dtype=float))
-    front = ok[mask].sort_values(list(objectives) + ["number"], kind="stable").reset_index(drop=True)
+    mask = non_dominated(ok[cols].to_numpy(dtype=float))
+    front = ok[mask].sort_values(cols + ["number"], kind="stable").reset_index(drop=True)
     front = front.drop(columns=[c for c in ("state", "duplicate_of", "duration_s") if c in front.columns])
     front.insert(0, "rank", np.arange(1, len(front) + 1))
     front.insert(1, "short_name", [f"P{i}" for i in front["rank"]])
@@ -376,7 +409,7 @@ def mark_dominance(baselines: pd.DataFrame, pareto: pd.DataFrame, *, objectives:
         ``dominance_basis`` ("validated" or "pool score").
     """
     validated = has_validation(pareto) and has_validation(baselines)
-    cols = [validated_column(o) for o in objectives] if validated else list(objectives)
+    cols = [validated_column(o) for o in objectives] if validated else [objective_column(o) for o in objectives]
     front = np.column_stack([_column(pareto, c) for c in cols]) if len(pareto) else np.empty((0, len(cols)))
     names = short_names(pareto) if len(pareto) else []
     keys = list(pareto["config_key"]) if len(pareto) else []

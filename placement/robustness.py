@@ -1,0 +1,547 @@
+"""Placements that survive the road: a lost sensor, the update rate, another tire of the line.
+
+The Pareto front answers *what is the cheapest set that estimates the forces well on
+the tire it was trained on*.  This module answers three further questions a buyer
+asks, for every front set and baseline (and, where the study file asks for it, for
+every trial of the search):
+
+One sensor lost (:func:`one_lost`)
+    Each sensor of the set is lost in turn and a *fallback estimator* is trained on
+    the sensors that are left (the realistic recovery: the on-board unit carries one
+    network per degraded configuration).  A placement of ``count`` sensors at one
+    position loses one of them (``count`` → ``count − 1``: its features average one
+    passage fewer); a placement of one sensor disappears.  The fallback set is
+    evaluated like any set (:meth:`placement.evaluate.Evaluator.evaluate`: MDRM
+    selection on what is left, refit on the pool, scored on the validation block),
+    so ``mre_one_lost`` (worst case over the lost sensor) and ``mre_one_lost_mean``
+    are *validated* errors, in %.  A set of one sensor has no redundancy: losing it
+    leaves no estimate, and both are infinite; so is a loss after which a target
+    has no usable feature.  The evaluator caches features and fits by their columns,
+    so the fallbacks of one set are mostly fits another trial has already made.
+
+    The search never sees the validation block (DESIGN.md), so the objective and
+    the constraint ``search.max_mre_one_lost`` read the fallbacks' *pool score*
+    ``mre_one_lost_pool`` (worst case, k-fold on the pool, like ``mre``), where "no
+    estimate" counts as :data:`NO_ESTIMATE_MRE_PCT` (the error of estimating zero
+    force) so that the sampler's crowding distances stay finite.
+
+Update rate (:func:`update_hz`)
+    One estimate needs a fresh passage through the contact patch of every placement
+    the estimator uses (a placement whose features no target selected does not
+    count).  ``count`` sensors evenly around the circumference pass the patch
+    ``count`` times per revolution, so the set's rate is ``min(count) · V / (2π R)``
+    over the used placements, with ``R`` the nominal rolling radius
+    :data:`placement.names.NOMINAL_ROLLING_RADIUS_M` (0.3081 m) and ``V`` the stated
+    speed (``search.update_speed_kmh``, 100 km/h: 14.4 revolutions per second).  The
+    on-board unit is taken to keep the latest passage of each sensor (a running mean
+    over the last ``count`` passages), so every passage of the slowest placement
+    completes a new estimate; the rate neglects the computation time.
+
+Another tire of the same line (:func:`transfer`)
+    ``robustness.variants`` tires are drawn from tolerances on the embedded model's
+    own parameters (``robustness.spread``: relative deviations of
+    :class:`placement.tire.TireModel` fields, and ``pressure_MPa`` for an inflation
+    drift of the operating conditions), from the study's ``tire_variants`` seed
+    stream.  The validation block's conditions are simulated on each variant and
+    measured with the same sensor model and the *same* noise realisation as the
+    validation block (common random numbers: the variant differs from the validation
+    block by its tire alone), the nominal liner radius being what the car knows.  The
+    estimator trained on the nominal tire's pool predicts them: ``mre_transfer`` is
+    the mean over variants of the combined MRE, ``mre_transfer_worst`` the worst
+    variant (both %).  With zero spread both equal ``mre_validation`` exactly.  A
+    dataset study has no model of its tire to vary: the columns stay NaN and the
+    summary says why.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .errors import ConfigError
+from .names import NOMINAL_ROLLING_RADIUS_M
+from .sensors import Placement, SensorCatalog, SensorSet, default_catalog
+
+__all__ = [
+    "NO_ESTIMATE_MRE_PCT",
+    "SEARCH_VALUES",
+    "DEFAULT_SPREAD",
+    "Tolerance",
+    "set_from_key",
+    "one_lost_sets",
+    "one_lost",
+    "revolutions_per_s",
+    "used_placements",
+    "update_hz",
+    "draw_variants",
+    "variant_model",
+    "variant_signals",
+    "transfer",
+    "SearchExtras",
+    "annotate",
+    "ROBUSTNESS_COLUMNS",
+]
+
+#: Pool-score stand-in (%) for "no estimate" (the only sensor lost): the error of
+#: estimating zero force.  Only the search sees it; the tables write ``inf``.
+NO_ESTIMATE_MRE_PCT: float = 100.0
+
+#: Objective names of the study file whose value the search reads from another
+#: metric: the pool score, never the validated one (the search never sees the block).
+SEARCH_VALUES: dict[str, str] = {"mre_one_lost": "mre_one_lost_pool"}
+
+#: Columns :func:`annotate` adds to ``pareto.csv`` and ``baselines.csv``.
+ROBUSTNESS_COLUMNS: tuple[str, ...] = (
+    "update_hz",
+    "mre_one_lost",
+    "mre_one_lost_mean",
+    "lost_worst",
+    "mre_transfer",
+    "mre_transfer_worst",
+    "transfer_verdict",
+)
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Tire-to-tire tolerance of one parameter, as a relative deviation from nominal.
+
+    Parameters
+    ----------
+    distribution : {"uniform", "normal"}
+    low, high : float
+        Uniform bounds of the deviation (−0.05, 0.05 = ±5 %).
+    sd : float
+        Standard deviation of a normal deviation (0.03 = 3 %).
+    """
+
+    distribution: str = "uniform"
+    low: float = 0.0
+    high: float = 0.0
+    sd: float = 0.0
+
+    def draw(self, rng: np.random.Generator) -> float:
+        """One relative deviation (dimensionless)."""
+        if self.distribution == "normal":
+            return float(rng.normal(0.0, self.sd)) if self.sd > 0 else 0.0
+        return float(rng.uniform(self.low, self.high)) if self.high > self.low else float(self.low)
+
+    def extremes(self) -> tuple[float, float]:
+        """The range a deviation may take in practice (normal: ±4 sd)."""
+        if self.distribution == "normal":
+            return -4.0 * self.sd, 4.0 * self.sd
+        return self.low, self.high
+
+
+#: Default tolerances (relative deviations), tire to tire within one production line and
+#: over its service life.  Stiffness and contact length ±5 % (typical uniformity
+#: tolerances of passenger tires), the belt and sidewall parameters the model only assumes
+#: ±10 %, tread wear up to 1 % of the outer radius (3.2 mm of the ≈ 8 mm tread), and an
+#: inflation drift of up to 5 % below the stated pressure (a month without a top-up).
+DEFAULT_SPREAD: dict[str, Tolerance] = {
+    "radial_stiffness_N_per_m": Tolerance("uniform", -0.05, 0.05),
+    "contact_length_m": Tolerance("uniform", -0.05, 0.05),
+    "slip_stiffness_N": Tolerance("uniform", -0.05, 0.05),
+    "cornering_stiffness_N_per_rad": Tolerance("uniform", -0.05, 0.05),
+    "belt_bending_stiffness_Nm2": Tolerance("uniform", -0.10, 0.10),
+    "sidewall_bulge_gain": Tolerance("uniform", -0.10, 0.10),
+    "relaxation_length_m": Tolerance("uniform", -0.10, 0.10),
+    "outer_radius_m": Tolerance("uniform", -0.01, 0.0),
+    "pressure_MPa": Tolerance("uniform", -0.05, 0.0),
+}
+
+#: Spread keys that shift the operating conditions rather than the tire.
+CONDITION_KEYS: tuple[str, ...] = ("pressure_MPa",)
+
+
+# --------------------------------------------------------------------------- sets
+
+
+def set_from_key(key: str) -> SensorSet:
+    """The sensor set of a :attr:`SensorSet.key` (``position:type:axes x count|…``).
+
+    Raises
+    ------
+    ConfigError
+        A key that is not of that form.
+    """
+    placements = []
+    for part in str(key).split("|"):
+        try:
+            position, sensor, rest = part.split(":")
+            axes, count = rest.split("x")
+            placements.append(Placement(position, sensor, tuple(int(a) for a in axes), int(count)))
+        except (ValueError, ConfigError):
+            raise ConfigError(f"robustness: {key!r} is not a sensor-set key such as 'crown:accelerometer:13x1'") from None
+    return SensorSet(tuple(placements))
+
+
+def _label(p: Placement) -> str:
+    return f"{p.position} {p.sensor}" + (f" (1 of {p.count})" if p.count > 1 else "")
+
+
+def one_lost_sets(sensor_set: SensorSet) -> list[tuple[str, SensorSet | None]]:
+    """Each way of losing one sensor: ``(what was lost, the set left)``.
+
+    A placement of ``count > 1`` keeps ``count − 1`` sensors; one of a single sensor
+    disappears.  ``None`` where nothing is left.
+    """
+    out: list[tuple[str, SensorSet | None]] = []
+    placements = list(sensor_set)
+    for i, p in enumerate(placements):
+        rest = placements[:i] + ([dataclasses.replace(p, count=p.count - 1)] if p.count > 1 else []) + placements[i + 1 :]
+        out.append((_label(p), SensorSet(tuple(rest)) if rest else None))
+    return out
+
+
+def _or_inf(value: float) -> float:
+    """An undefined error (a target without features) means no estimate: infinite."""
+    return value if math.isfinite(value) else math.inf
+
+
+def one_lost(evaluator: Any, sensor_set: SensorSet) -> dict[str, Any]:
+    """Errors of the fallback estimators when one sensor of ``sensor_set`` is lost.
+
+    Parameters
+    ----------
+    evaluator : placement.evaluate.Evaluator
+    sensor_set : SensorSet
+
+    Returns
+    -------
+    dict
+        ``mre_one_lost`` (%, validated, worst case over the lost sensor),
+        ``mre_one_lost_mean`` (%, mean over the lost sensor), ``mre_one_lost_pool``
+        (%, the pool score of the worst fallback: what the search may see) and
+        ``lost_worst`` (which loss is the worst, str).  Infinite where a loss leaves
+        no estimate (see the module docstring); the validated ones NaN without a
+        validation block.
+    """
+    validated, pooled, labels = [], [], []
+    has_block = evaluator.validation.size > 0
+    for label, rest in one_lost_sets(sensor_set):
+        labels.append(label)
+        if rest is None:
+            validated.append(math.inf)
+            pooled.append(math.inf)
+            continue
+        m = evaluator.evaluate(rest).metrics
+        pooled.append(_or_inf(float(m.get("mre", math.nan))))
+        validated.append(_or_inf(float(m.get("mre_validation", math.nan))) if has_block else math.nan)
+    worst = int(np.argmax(validated)) if has_block else int(np.argmax(pooled))
+    return {
+        "mre_one_lost": float(np.max(validated)) if has_block else math.nan,
+        "mre_one_lost_mean": float(np.mean(validated)) if has_block else math.nan,
+        "mre_one_lost_pool": float(np.max(pooled)),
+        "lost_worst": labels[worst],
+    }
+
+
+# --------------------------------------------------------------------- update rate
+
+
+def revolutions_per_s(speed_kmh: float) -> float:
+    """Wheel revolutions per second at ``speed_kmh`` on the nominal rolling radius (1/s)."""
+    return float(speed_kmh) / 3.6 / (2.0 * math.pi * NOMINAL_ROLLING_RADIUS_M)
+
+
+def used_placements(
+    sensor_set: SensorSet, features: Mapping[str, Sequence[str]] | None, catalog: SensorCatalog | None = None
+) -> list[Placement]:
+    """The placements whose features the estimator uses (every placement without ``features``).
+
+    Parameters
+    ----------
+    features : mapping, optional
+        Per target, the selected feature names ``position.response.feature``
+        (:attr:`EvaluationResult.features`).
+    """
+    if features is None:
+        return list(sensor_set)
+    catalog = catalog or default_catalog()
+    used = {tuple(n.split(".", 2)[:2]) for names in features.values() for n in names}
+    return [p for p in sensor_set if any((p.position, r) in used for r in p.responses(catalog))]
+
+
+def update_hz(
+    sensor_set: SensorSet,
+    features: Mapping[str, Sequence[str]] | None = None,
+    *,
+    speed_kmh: float = 100.0,
+    catalog: SensorCatalog | None = None,
+) -> float:
+    """Estimates per second: the least count over the used placements times revolutions per second.
+
+    Returns
+    -------
+    float
+        Hz; NaN when the estimator uses no placement at all.
+    """
+    used = used_placements(sensor_set, features, catalog)
+    if not used:
+        return math.nan
+    return min(p.count for p in used) * revolutions_per_s(speed_kmh)
+
+
+# ---------------------------------------------------------------- tire variants
+
+
+def draw_variants(spread: Mapping[str, Tolerance], n: int, seed: int) -> list[dict[str, float]]:
+    """``n`` sets of relative deviations, one per variant, from the ``tire_variants`` stream.
+
+    Keys are drawn in sorted order, so adding a key changes the draws of the keys
+    after it only.
+    """
+    rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
+    return [{k: spread[k].draw(rng) for k in sorted(spread)} for _ in range(int(n))]
+
+
+def variant_model(deviations: Mapping[str, float], base: Any = None) -> Any:
+    """The nominal :class:`~placement.tire.TireModel` with its parameters scaled by ``1 + deviation``.
+
+    Keys of :data:`CONDITION_KEYS` are ignored here (they shift the conditions).
+
+    Raises
+    ------
+    ConfigError
+        A key that is not a float field of the model, or a variant the model refuses.
+    """
+    from .tire import TireModel
+
+    base = base if base is not None else TireModel()
+    names = {f.name for f in dataclasses.fields(base) if f.type in ("float", float)}
+    changes = {}
+    for k, d in deviations.items():
+        if k in CONDITION_KEYS:
+            continue
+        if k not in names:
+            raise ConfigError(f"robustness.spread: {k!r} is not a TireModel parameter; choose from {sorted(names) + list(CONDITION_KEYS)}")
+        changes[k] = float(getattr(base, k)) * (1.0 + float(d))
+    try:
+        return dataclasses.replace(base, **changes)
+    except (ValueError, ConfigError) as exc:
+        raise ConfigError(f"robustness.spread: a variant the tire model refuses ({str(exc).splitlines()[0]}); narrow the tolerance") from None
+
+
+def variant_signals(signals: Any, rows: np.ndarray, deviations: Mapping[str, float], *, model: Any = None) -> Any:
+    """``signals`` with the conditions ``rows`` simulated again on a variant tire.
+
+    The other rows are kept as they are (the estimator's pool); the variant rows
+    keep the nominal liner radius (what the car knows of its tire) and take the
+    variant's true spin (a wheel-speed sensor measures it), forces and geometry.
+    """
+    tire = variant_model(deviations, model)
+    conditions = signals.conditions.iloc[rows].reset_index(drop=True).copy()
+    for k in CONDITION_KEYS:
+        if k in deviations and k in conditions.columns:
+            conditions[k] = conditions[k].to_numpy(dtype=float) * (1.0 + float(deviations[k]))
+    sim = tire.simulate(conditions, n_samples=signals.n_samples, dtype=signals.values.dtype)
+    values = np.array(signals.values, copy=True)
+    values[rows] = sim.values
+    forces = signals.forces.copy()
+    forces.iloc[rows, :] = sim.forces.loc[:, list(forces.columns)].to_numpy()
+    derived = signals.derived.copy()
+    known = derived["liner_radius_m"].to_numpy(copy=True) if "liner_radius_m" in derived.columns else None
+    derived.iloc[rows, :] = sim.derived.loc[:, list(derived.columns)].to_numpy()
+    if known is not None:
+        derived["liner_radius_m"] = known
+    cond = signals.conditions.copy()
+    cond.iloc[rows, :] = conditions.loc[:, list(cond.columns)].to_numpy()
+    return dataclasses.replace(signals, values=values, forces=forces, derived=derived, conditions=cond)
+
+
+def transfer(
+    evaluator: Any,
+    sensor_sets: Iterable[SensorSet],
+    variants: Sequence[Mapping[str, float]],
+    *,
+    model: Any = None,
+) -> dict[str, dict[str, float]]:
+    """``mre_transfer`` (mean over variants) and ``mre_transfer_worst`` of each set, in %.
+
+    Variants are simulated one at a time (each is a copy of the study's signals) and
+    every set is scored on it, so memory holds one variant whatever their number.
+
+    Returns
+    -------
+    dict
+        ``{set key: {"mre_transfer": ..., "mre_transfer_worst": ...}}``; NaN with no
+        variant or no validation block.
+    """
+    sets = {s.key: s for s in sensor_sets}
+    scores: dict[str, list[float]] = {k: [] for k in sets}
+    rows = evaluator.validation
+    if rows.size:
+        for deviations in variants:
+            source = evaluator.with_signals(variant_signals(evaluator.signals, rows, deviations, model=model))
+            for k, s in sets.items():
+                scores[k].append(_or_inf(evaluator.score_on(s, source)["mre"]))
+    out = {}
+    for k, v in scores.items():
+        out[k] = {
+            "mre_transfer": float(np.mean(v)) if v else math.nan,
+            "mre_transfer_worst": float(np.max(v)) if v else math.nan,
+        }
+    return out
+
+
+# ----------------------------------------------------------------------- search
+
+
+@dataclass(frozen=True)
+class SearchExtras:
+    """What the search adds to every trial for the robustness keys of ``search``.
+
+    Parameters
+    ----------
+    one_lost : bool
+        Compute the one-lost fallbacks for every trial (an objective or a constraint needs them).
+    max_mre_one_lost : float, optional
+        Constraint ``mre_one_lost_pool − max_mre_one_lost ≤ 0`` (%).
+    min_update_hz : float, optional
+        Constraint ``min_update_hz − update_hz ≤ 0`` (Hz).
+    update_speed_kmh : float
+        Speed of ``update_hz``.
+    """
+
+    one_lost: bool = False
+    max_mre_one_lost: float | None = None
+    min_update_hz: float | None = None
+    update_speed_kmh: float = 100.0
+
+    @classmethod
+    def from_config(cls, config: Any) -> "SearchExtras":
+        s = config.search
+        return cls(
+            one_lost=s.max_mre_one_lost is not None or "mre_one_lost" in config.metric_names(),
+            max_mre_one_lost=s.max_mre_one_lost,
+            min_update_hz=s.min_update_hz,
+            update_speed_kmh=s.update_speed_kmh,
+        )
+
+    def metrics(self, evaluator: Any, sensor_set: SensorSet, result: Any) -> dict[str, float]:
+        """``update_hz`` always, the one-lost errors when needed (floats; the pool stand-in capped)."""
+        out = {"update_hz": update_hz(sensor_set, result.features, speed_kmh=self.update_speed_kmh, catalog=evaluator.catalog)}
+        if self.one_lost:
+            lost = one_lost(evaluator, sensor_set)
+            out["mre_one_lost"] = lost["mre_one_lost"]
+            out["mre_one_lost_mean"] = lost["mre_one_lost_mean"]
+            pool = lost["mre_one_lost_pool"]
+            out["mre_one_lost_pool"] = pool if math.isfinite(pool) else NO_ESTIMATE_MRE_PCT
+        return out
+
+    def constraints(self, metrics: Mapping[str, float]) -> dict[str, float]:
+        """The robustness constraints (``≤ 0`` is feasible); a NaN rate counts as 0 Hz."""
+        out: dict[str, float] = {}
+        if self.max_mre_one_lost is not None:
+            out["max_mre_one_lost"] = float(metrics.get("mre_one_lost_pool", NO_ESTIMATE_MRE_PCT)) - self.max_mre_one_lost
+        if self.min_update_hz is not None:
+            rate = float(metrics.get("update_hz", math.nan))
+            out["min_update_hz"] = self.min_update_hz - (rate if math.isfinite(rate) else 0.0)
+        return out
+
+
+# ---------------------------------------------------------------------- reports
+
+
+def annotate(
+    frame: pd.DataFrame,
+    evaluator: Any,
+    *,
+    speed_kmh: float = 100.0,
+    variants: Sequence[Mapping[str, float]] = (),
+    model: Any = None,
+    progress: Callable[[str], None] | None = None,
+) -> pd.DataFrame:
+    """``frame`` (pareto.csv or baselines.csv) with :data:`ROBUSTNESS_COLUMNS` filled per row.
+
+    ``transfer_verdict`` is ``keeps`` where the mean transfer error stays within the
+    set's validated interval (``mre_transfer ≤ mre_validation_hi``), ``nominal-fit``
+    where it does not (the set was fitting the nominal tire), empty without variants.
+    """
+    out = frame.copy()
+    for c in ROBUSTNESS_COLUMNS:
+        out[c] = "" if c in ("lost_worst", "transfer_verdict") else math.nan
+    if out.empty or "config_key" not in out.columns:
+        return out
+    sets = {}
+    for i, key in zip(out.index, out["config_key"]):
+        if not key or key == "empty" or (isinstance(key, float) and math.isnan(key)):
+            continue
+        sets[i] = set_from_key(str(key))
+    for i, s in sets.items():
+        result = evaluator.evaluate(s)
+        out.at[i, "update_hz"] = update_hz(s, result.features, speed_kmh=speed_kmh, catalog=evaluator.catalog)
+        lost = one_lost(evaluator, s)
+        out.at[i, "mre_one_lost"] = lost["mre_one_lost"]
+        out.at[i, "mre_one_lost_mean"] = lost["mre_one_lost_mean"]
+        out.at[i, "lost_worst"] = lost["lost_worst"]
+    if variants and sets:
+        if progress:
+            progress(f"robustness: {len(variants)} tire variants x {len(sets)} sets")
+        scores = transfer(evaluator, sets.values(), variants, model=model)
+        for i, s in sets.items():
+            out.at[i, "mre_transfer"] = scores[s.key]["mre_transfer"]
+            out.at[i, "mre_transfer_worst"] = scores[s.key]["mre_transfer_worst"]
+            hi = float(pd.to_numeric(out.at[i, "mre_validation_hi"], errors="coerce")) if "mre_validation_hi" in out.columns else math.nan
+            t = scores[s.key]["mre_transfer"]
+            if math.isfinite(hi) and math.isfinite(t):
+                out.at[i, "transfer_verdict"] = "keeps" if t <= hi else "nominal-fit"
+    return out
+
+
+def report_tables(
+    config: Any,
+    evaluator: Any,
+    pareto: pd.DataFrame,
+    baselines: pd.DataFrame,
+    *,
+    log: Callable[[str], None] | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, Any]]:
+    """The front and the baselines with the robustness columns, and the facts for ``summary.md``.
+
+    Tire variants are drawn (``robustness.variants`` from ``robustness.spread``, the
+    ``tire_variants`` seed stream) only for a model-source study; the baselines'
+    verdicts are recomputed because their validated one-lost column may be new.
+
+    Returns
+    -------
+    pareto, baselines : DataFrame
+    facts : dict
+        ``speed_kmh``, ``variants`` (drawn), ``transfer`` (why not, when not
+        computed, else ``""``), ``max_mre_one_lost``, ``min_update_hz``.
+    """
+    from .report.tables import mark_dominance
+    from .seeds import study_seeds
+
+    n = int(config.robustness.variants)
+    why = ""
+    variants: list[dict[str, float]] = []
+    if config.data.source != "model":
+        why = "a dataset study has no model of its tire to vary (tire-to-tire transfer needs the embedded model)"
+    elif n == 0:
+        why = "robustness.variants is 0"
+    elif not evaluator.validation.size:
+        why = "the study keeps no validation block (evaluation.validation_fraction: 0)"
+    else:
+        variants = draw_variants(config.robustness.tolerances(), n, study_seeds(config.seed)["tire_variants"])
+    speed = float(config.search.update_speed_kmh)
+    pareto = annotate(pareto, evaluator, speed_kmh=speed, variants=variants, progress=log)
+    if len(baselines):
+        baselines = annotate(baselines, evaluator, speed_kmh=speed, variants=variants)
+        keep = [c for c in baselines.columns if not c.startswith(("on_front", "dominated_", "dominance_"))]
+        baselines = mark_dominance(baselines.loc[:, keep], pareto, objectives=config.metric_names())
+    facts = {
+        "speed_kmh": speed,
+        "variants": len(variants),
+        "transfer": why,
+        "spread": {k: (t.low, t.high) if t.distribution == "uniform" else ("sd", t.sd) for k, t in config.robustness.tolerances().items()},
+        "max_mre_one_lost": config.search.max_mre_one_lost,
+        "min_update_hz": config.search.min_update_hz,
+    }
+    return pareto, baselines, facts
