@@ -7,7 +7,8 @@ description: >-
   Extended design (braking and driving, both cornering directions, load 2500-7000 N, 0.20-0.28 MPa,
   30-120 km/h, friction 0.4-1.0); the full sensor space with up to two sensors per position.
 seed: 0
-targets: [Fx, Fy]
+# Fz too: the design varies the load (2500-7000 N) and nearly every channel's contact length shows it.
+targets: [Fx, Fy, Fz]
 data:
   source: model
   design: {name: extended, n: 256}
@@ -29,6 +30,9 @@ sensitivity:
   driving_inputs:
     Fx: [slip_ratio, load_N, friction]
     Fy: [slip_angle_deg, load_N, friction]
+    # Deflection Fz/k_z(p) and contact length (2a ~ Fz^0.65 p^-0.45) respond to load and pressure
+    # together; a contact-length feature splits its variance between the two.
+    Fz: [load_N, pressure_MPa]
 # estimator: the study default (placement.estimator.STUDY_DEFAULT): an exact RBF network,
 # centres at every training sample, ridge chosen by leave-one-out error.
 evaluation: {validation_fraction: 0.2, split: kfold, n_folds: 5}
@@ -37,6 +41,8 @@ space:
 search:
   sampler: nsga2
   n_trials: 600
+# Eight tires of the same line (placement.robustness.DEFAULT_SPREAD tolerances) for mre_transfer.
+robustness: {variants: 8}
 baselines:
   paper_model_1: {sidewall_r: [A1, A3]}
   paper_model_2: {sidewall_l: [U3], sidewall_r: [A1, A3]}

@@ -11,6 +11,7 @@ description: >-
   The paper's setting: pure-slip training data at the rated point, MDRM inputs slip ratio and slip
   angle, newrb RBF network (spread by leave-one-out); its three sensor models against a short NSGA-II search.
 seed: 0
+# Fx and Fy only, as the paper: its design holds the load at 4821 N, so there is no Fz to learn.
 targets: [Fx, Fy]
 data:
   source: model
@@ -30,6 +31,7 @@ space:
 search:
   sampler: nsga2
   n_trials: 150
+robustness: {variants: 8}
 baselines:
   paper_model_1: {sidewall_r: [A1, A3]}
   paper_model_2: {sidewall_l: [U3], sidewall_r: [A1, A3]}
