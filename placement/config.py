@@ -252,11 +252,14 @@ class SensitivityConfig(_Model):
         return value
 
 
-def _fz_driving(sensitivity: Mapping[str, Any]) -> list[str]:
-    """Fz's driving inputs in a raw ``sensitivity`` mapping (``[load_N]`` unless it says otherwise)."""
+def _fz_driving(sensitivity: Mapping[str, Any]) -> list[str] | None:
+    """Fz's driving inputs in a raw ``sensitivity`` mapping: ``[load_N]`` by default, None when
+    a ``driving_inputs`` map is given without Fz (it replaces the default map)."""
     driving = sensitivity.get("driving_inputs")
-    value = driving.get("Fz") if isinstance(driving, dict) else None
-    return list(value) if isinstance(value, list) else ["load_N"]
+    if not isinstance(driving, dict):
+        return ["load_N"]
+    value = driving.get("Fz")
+    return list(value) if isinstance(value, list) and value else None
 
 
 # -------------------------------------------------------------------------- sensors
@@ -541,7 +544,8 @@ class StudyConfig(_Model):
         sens = raw.get("sensitivity") if isinstance(raw.get("sensitivity"), dict) else {}
         inputs = sens.get("inputs") if isinstance(sens.get("inputs"), dict) else {}
         extended = data.get("source", "model") == "model" and design.get("name", "extended") == "extended"
-        learnable = sens.get("selection", "mdrm") == "none" or all(i in inputs for i in _fz_driving(sens))
+        fz = _fz_driving(sens)
+        learnable = sens.get("selection", "mdrm") == "none" or (fz is not None and all(i in inputs for i in fz))
         return {**raw, "targets": ["Fx", "Fy", "Fz"] if extended and learnable else ["Fx", "Fy"]}
 
     @field_validator("name")

@@ -475,11 +475,12 @@ def make_storage(url: str | None, *, default_path: Path) -> tuple[optuna.storage
 def config_fingerprint(config: StudyConfig, space: SearchSpace) -> str:
     """Hash of everything that changes what a configuration scores.
 
-    A study may be resumed only with the same fingerprint: the same data, seed,
+    A study may be resumed only with the same fingerprint (``robustness`` only changes
+    the reports): the same data, seed,
     sensitivity, catalog, estimator, evaluation, targets, objectives, constraints
     and sensor space.  The sampler, trial count, storage and reports may change.
     """
-    relevant = config.model_dump(exclude={"search": {"n_trials", "sampler", "population_size", "storage", "n_sparse"}, "report": True, "description": True, "baselines": True})
+    relevant = config.model_dump(exclude={"search": {"n_trials", "sampler", "population_size", "storage", "n_sparse"}, "report": True, "description": True, "baselines": True, "robustness": True})
     text = json.dumps({"config": relevant, "space": space.signature()}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
