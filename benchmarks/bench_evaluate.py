@@ -164,6 +164,7 @@ def _forget(ev: Evaluator) -> None:
     ev._results.clear()
     ev._fits.clear()
     ev._validated.clear()
+    ev._pool_models.clear()
 
 
 def speed(signals, indices, n_sets: int, n_cold: int, repeats: int) -> list[tuple[str, str, int, float, float]]:

@@ -440,8 +440,9 @@ class Evaluator:
         self._passages: dict[tuple[str, str, int], _Block] = {}
         self._blocks: dict[tuple[str, str, int], _Block] = {}
         self._results: dict[str, EvaluationResult] = {}
-        self._fits: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[dict[str, float], Counter, np.ndarray]] = {}
-        self._validated: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[dict[str, float], np.ndarray, Counter]] = {}
+        # Per (target, column tags): ((metrics, per-split MRE), counts) and ((metrics, relative errors), counts).
+        self._fits: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[tuple[dict[str, float], np.ndarray], Counter]] = {}
+        self._validated: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[tuple[dict[str, float], np.ndarray], Counter]] = {}
         self._pool_models: dict[tuple[str, tuple[tuple[str, int], ...]], BaseEstimator] = {}
         self._blas: Any = None
         if s.blas_threads is not None:
@@ -705,14 +706,17 @@ class Evaluator:
         per_split = np.array([float(r["mre"]) for r in rows])
         return {m: float(np.mean([float(r[m]) for r in rows])) for m in METRIC_NAMES}, per_split
 
-    def _validate_target(self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter) -> tuple[dict[str, float], np.ndarray]:
+    def _validate_target(
+        self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter, tags: tuple[tuple[str, int], ...]
+    ) -> tuple[dict[str, float], np.ndarray]:
         """Target ``j`` refit on the whole pool and scored on the validation block.
 
         Returns the validation metrics and the per-condition relative errors (%, NaN
         where the force is too small to count), for the bootstrap.  A feature the
         validation curves do not show (NaN) takes its pool median, as an on-board
         estimator must do with a reading it cannot reduce; those cells are counted
-        in ``n_imputed``.
+        in ``n_imputed``.  The pool fit is :meth:`_pool_model`'s (shared with
+        :meth:`score_on`), keyed by the columns' ``tags``.
         """
         from .metrics import force_metrics, relative_errors
 
@@ -725,10 +729,9 @@ class Evaluator:
         missing = ~np.isfinite(Xv)
         if missing.any():
             Xv = np.where(missing, np.median(Xc[pool], axis=0)[None, :], Xv)
-        model = clone(self._estimator)
         with warnings.catch_warnings(record=True) as record:
             warnings.simplefilter("always")
-            model.fit(Xc[pool], y[pool])
+            model = self._pool_model(self.settings.targets[j], j, list(tags), Xc)
             pred = np.asarray(model.predict(Xv), dtype=float).reshape(-1)
             metrics = force_metrics(y[val], pred, reference=y[pool], threshold=self.settings.mre_threshold)
             rel = relative_errors(y[val], pred, reference=y[pool], threshold=self.settings.mre_threshold)[:, 0]
@@ -888,6 +891,20 @@ class Evaluator:
             return contextlib.nullcontext()
         return self._blas.limit(limits=int(self.settings.blas_threads), user_api="blas")
 
+    @staticmethod
+    def _memo(cache: dict, key: Any, compute: Any) -> tuple[Any, Counter]:
+        """``compute(counts)`` once per key, with the warnings it counted.
+
+        A cached answer replays its counts, so a set answered from the cache reports
+        the same warnings as the set that computed it.
+        """
+        hit = cache.get(key)
+        if hit is None:
+            found: Counter = Counter()
+            hit = (compute(found), found)
+            cache[key] = hit
+        return hit
+
     def _fit_targets(
         self,
         X: np.ndarray,
@@ -904,13 +921,7 @@ class Evaluator:
         for j, t in enumerate(self.settings.targets):
             # Sets that differ only in channels no target uses share the fit.
             fit_key = (t, tuple(tags[i] for i in chosen[t]))
-            cached_fit = self._fits.get(fit_key)
-            if cached_fit is None:
-                fit_counts: Counter = Counter()
-                scores, split_mre = self._score(X, chosen[t], j, fit_counts)
-                cached_fit = (scores, fit_counts, split_mre)
-                self._fits[fit_key] = cached_fit
-            scores, fit_counts, split_mre = cached_fit
+            (scores, split_mre), fit_counts = self._memo(self._fits, fit_key, lambda c: self._score(X, chosen[t], j, c))
             counts.update(fit_counts)
             for m, v in scores.items():
                 metrics[f"{m}_{t}"] = v
@@ -940,13 +951,9 @@ class Evaluator:
         imputed = 0.0
         for j, t in enumerate(self.settings.targets):
             fit_key = (t, tuple(tags[i] for i in chosen[t]))
-            hit = self._validated.get(fit_key)
-            if hit is None:
-                val_counts: Counter = Counter()
-                scores, rel = self._validate_target(X, chosen[t], j, val_counts)
-                hit = (scores, rel, val_counts)
-                self._validated[fit_key] = hit
-            scores, rel, val_counts = hit
+            (scores, rel), val_counts = self._memo(
+                self._validated, fit_key, lambda c: self._validate_target(X, chosen[t], j, c, fit_key[1])
+            )
             counts.update(val_counts)
             metrics[f"mre_validation_{t}"] = scores["mre"]
             metrics[f"nrmse_validation_{t}"] = scores["nrmse"]
