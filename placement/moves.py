@@ -660,28 +660,24 @@ class LocalSearchSampler(BaseSampler):
         return False
 
     # ---------------------------------------------------------------- proposing
-    def _neighbours(self, s: SensorSet, space: Any) -> list[Neighbour]:
-        out = self._neighbour_cache.get(s.key)
+    def _cached_moves(
+        self, cache: dict[str, list[Neighbour]], moves: Callable[..., list[Neighbour]], s: SensorSet, space: Any
+    ) -> list[Neighbour]:
+        """``moves(s, space, catalog)`` once per set: a neighbourhood is asked for again and again."""
+        out = cache.get(s.key)
         if out is None:
-            out = neighbours(s, space, self._catalog)
-            self._neighbour_cache[s.key] = out
+            out = moves(s, space, self._catalog)
+            cache[s.key] = out
         return out
+
+    def _neighbours(self, s: SensorSet, space: Any) -> list[Neighbour]:
+        return self._cached_moves(self._neighbour_cache, neighbours, s, space)
 
     def _forward(self, s: SensorSet, space: Any) -> list[Neighbour]:
-        key = s.key
-        out = self._forward_cache.get(key)
-        if out is None:
-            out = forward_neighbours(s, space, self._catalog)
-            self._forward_cache[key] = out
-        return out
+        return self._cached_moves(self._forward_cache, forward_neighbours, s, space)
 
     def _backward_moves(self, s: SensorSet, space: Any) -> list[Neighbour]:
-        key = s.key
-        out = self._backward_cache.get(key)
-        if out is None:
-            out = backward_neighbours(s, space, self._catalog)
-            self._backward_cache[key] = out
-        return out
+        return self._cached_moves(self._backward_cache, backward_neighbours, s, space)
 
     def _propose(self, seen: _Seen, space: Any, number: int, excluded: set[str]) -> SensorSet:
         taken = set(seen.scores) | set(seen.pending) | excluded

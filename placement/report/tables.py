@@ -33,6 +33,8 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from ..robustness import ROBUSTNESS_COLUMNS
+
 __all__ = [
     "METRIC_ORDER",
     "VALIDATION",
@@ -63,16 +65,7 @@ _ID_COLUMNS = ("rank", "short_name", "name", "number", "state")
 # Columns that describe the set in words or keys: right after the numbers a manager reads.
 _SET_COLUMNS = ("description", "n_sensors", "n_channels", "feasible", "config_key")
 # Robustness numbers (placement.robustness), right after the validated errors they qualify.
-_ROBUSTNESS_COLUMNS = (
-    "update_hz",
-    "mre_one_lost",
-    "mre_one_lost_mean",
-    "lost_worst",
-    "mre_transfer",
-    "mre_transfer_worst",
-    "transfer_verdict",
-    "mre_one_lost_pool",
-)
+_ROBUSTNESS_COLUMNS = (*ROBUSTNESS_COLUMNS, "mre_one_lost_pool")
 # Baseline verdict and reference columns (baselines.csv), after the set.
 _VERDICT_PREFIXES = ("on_front", "dominated_", "paper_")
 
