@@ -417,8 +417,10 @@ class Evaluator:
         self._passages: dict[tuple[str, str, int], _Block] = {}
         self._blocks: dict[tuple[str, str, int], _Block] = {}
         self._results: dict[str, EvaluationResult] = {}
-        self._fits: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[dict[str, float], Counter, np.ndarray]] = {}
-        self._validated: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[dict[str, float], np.ndarray, Counter]] = {}
+        # Per (target, column tags): ((metrics, per-split MRE), counts) and ((metrics, relative errors), counts).
+        self._fits: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[tuple[dict[str, float], np.ndarray], Counter]] = {}
+        self._validated: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[tuple[dict[str, float], np.ndarray], Counter]] = {}
+        self._pool_models: dict[tuple[str, tuple[tuple[str, int], ...]], BaseEstimator] = {}
         self._blas: Any = None
         if s.blas_threads is not None:
             from threadpoolctl import ThreadpoolController
@@ -681,14 +683,17 @@ class Evaluator:
         per_split = np.array([float(r["mre"]) for r in rows])
         return {m: float(np.mean([float(r[m]) for r in rows])) for m in METRIC_NAMES}, per_split
 
-    def _validate_target(self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter) -> tuple[dict[str, float], np.ndarray]:
+    def _validate_target(
+        self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter, tags: tuple[tuple[str, int], ...]
+    ) -> tuple[dict[str, float], np.ndarray]:
         """Target ``j`` refit on the whole pool and scored on the validation block.
 
         Returns the validation metrics and the per-condition relative errors (%, NaN
         where the force is too small to count), for the bootstrap.  A feature the
         validation curves do not show (NaN) takes its pool median, as an on-board
         estimator must do with a reading it cannot reduce; those cells are counted
-        in ``n_imputed``.
+        in ``n_imputed``.  The pool fit is :meth:`_pool_model`'s (shared with
+        :meth:`score_on`), keyed by the columns' ``tags``.
         """
         from .metrics import force_metrics, relative_errors
 
@@ -701,10 +706,9 @@ class Evaluator:
         missing = ~np.isfinite(Xv)
         if missing.any():
             Xv = np.where(missing, np.median(Xc[pool], axis=0)[None, :], Xv)
-        model = clone(self._estimator)
         with warnings.catch_warnings(record=True) as record:
             warnings.simplefilter("always")
-            model.fit(Xc[pool], y[pool])
+            model = self._pool_model(self.settings.targets[j], j, list(tags), Xc)
             pred = np.asarray(model.predict(Xv), dtype=float).reshape(-1)
             metrics = force_metrics(y[val], pred, reference=y[pool], threshold=self.settings.mre_threshold)
             rel = relative_errors(y[val], pred, reference=y[pool], threshold=self.settings.mre_threshold)[:, 0]
@@ -775,11 +779,108 @@ class Evaluator:
         self._results[result.key] = result
         return result
 
+    def with_signals(self, signals: Signals) -> "Evaluator":
+        """A feature source for other signals of the same conditions, measured the same way.
+
+        The returned evaluator has this one's catalog and settings (so the same
+        pool/validation split, the same noise streams and windows) but reads
+        ``signals``, e.g. the same conditions simulated on another tire of the line
+        (:mod:`placement.robustness`).  It selects nothing (``selection="none"``):
+        pass it to :meth:`score_on`, which uses this evaluator's selection and fits.
+
+        Raises
+        ------
+        DataError
+            ``signals`` with another number of conditions or other channels.
+        """
+        import dataclasses
+
+        if len(signals) != len(self.signals) or tuple(signals.channels) != tuple(self.signals.channels):
+            raise DataError(
+                f"Evaluator.with_signals: expected {len(self.signals)} conditions with the same channels, got {len(signals)}"
+            )
+        return Evaluator(signals, self.catalog, dataclasses.replace(self.settings, selection="none"), estimator=self._estimator)
+
+    def score_on(self, sensor_set: SensorSet, source: "Evaluator") -> dict[str, float]:
+        """The set's estimator, fitted on this pool, scored on ``source``'s validation block.
+
+        Each target's network is fitted exactly as for ``mre_validation`` (the
+        features this evaluator selects, refit on the whole pool, a NaN reading
+        replaced by its pool median) and predicts the validation rows of
+        ``source`` (an evaluator from :meth:`with_signals`), whose true forces
+        are the reference.  With ``source`` built on this evaluator's own signals
+        the result equals the validated error exactly.
+
+        Returns
+        -------
+        dict
+            ``mre`` (%, mean over targets) and ``mre_<F>`` (%); NaN where a target
+            has no feature or there is no validation block.
+        """
+        from .metrics import force_metrics
+
+        result = self.evaluate(sensor_set)
+        out: dict[str, float] = {}
+        if not self._val.size:
+            out = {f"mre_{t}": math.nan for t in self.settings.targets}
+            return {"mre": math.nan, **out}
+        own = self.feature_table(sensor_set)
+        # A column depends on its name and on how many sensors' passages it averages.
+        counts = {(p, r): (c if self.settings.noise else 0) for p, r, c in sensor_set.channels(self.catalog)}
+        other = source.feature_table(sensor_set)
+        pool, val = self._pool, self._val
+        y_val = source.signals.forces.loc[:, list(self.settings.targets)].to_numpy(dtype=float)[val]
+        with self._blas_limit(), warnings.catch_warnings():
+            warnings.simplefilter("ignore", PlacementWarning)
+            for j, t in enumerate(self.settings.targets):
+                names = list(result.features[t])
+                if not names:
+                    out[f"mre_{t}"] = math.nan
+                    continue
+                Xc = own.loc[:, names].to_numpy(dtype=float)
+                Xv = other.loc[:, names].to_numpy(dtype=float)[val]
+                missing = ~np.isfinite(Xv)
+                if missing.any():
+                    Xv = np.where(missing, np.median(Xc[pool], axis=0)[None, :], Xv)
+                model = self._pool_model(t, j, [(n, counts[tuple(n.split(".", 2)[:2])]) for n in names], Xc)
+                pred = np.asarray(model.predict(Xv), dtype=float).reshape(-1)
+                metrics = force_metrics(y_val[:, j], pred, reference=self._y[pool, j], threshold=self.settings.mre_threshold)
+                out[f"mre_{t}"] = float(metrics["mre"])
+        out["mre"] = float(np.mean([out[f"mre_{t}"] for t in self.settings.targets]))
+        return out
+
+    def _pool_model(self, target: str, j: int, tags: list[tuple[str, int]], Xc: np.ndarray) -> BaseEstimator:
+        """Target ``j``'s estimator fitted on the whole pool on the columns of ``Xc``.
+
+        Cached by the columns' (feature name, sensor count) tags, like the fits.
+        """
+        key = (target, tuple(tags))
+        model = self._pool_models.get(key)
+        if model is None:
+            model = clone(self._estimator)
+            model.fit(Xc[self._pool], self._y[self._pool, j])
+            self._pool_models[key] = model
+        return model
+
     def _blas_limit(self) -> Any:
         """Context limiting BLAS to ``settings.blas_threads`` (a no-op with None)."""
         if self._blas is None:
             return contextlib.nullcontext()
         return self._blas.limit(limits=int(self.settings.blas_threads), user_api="blas")
+
+    @staticmethod
+    def _memo(cache: dict, key: Any, compute: Any) -> tuple[Any, Counter]:
+        """``compute(counts)`` once per key, with the warnings it counted.
+
+        A cached answer replays its counts, so a set answered from the cache reports
+        the same warnings as the set that computed it.
+        """
+        hit = cache.get(key)
+        if hit is None:
+            found: Counter = Counter()
+            hit = (compute(found), found)
+            cache[key] = hit
+        return hit
 
     def _fit_targets(
         self,
@@ -797,13 +898,7 @@ class Evaluator:
         for j, t in enumerate(self.settings.targets):
             # Sets that differ only in channels no target uses share the fit.
             fit_key = (t, tuple(tags[i] for i in chosen[t]))
-            cached_fit = self._fits.get(fit_key)
-            if cached_fit is None:
-                fit_counts: Counter = Counter()
-                scores, split_mre = self._score(X, chosen[t], j, fit_counts)
-                cached_fit = (scores, fit_counts, split_mre)
-                self._fits[fit_key] = cached_fit
-            scores, fit_counts, split_mre = cached_fit
+            (scores, split_mre), fit_counts = self._memo(self._fits, fit_key, lambda c: self._score(X, chosen[t], j, c))
             counts.update(fit_counts)
             for m, v in scores.items():
                 metrics[f"{m}_{t}"] = v
@@ -833,13 +928,9 @@ class Evaluator:
         imputed = 0.0
         for j, t in enumerate(self.settings.targets):
             fit_key = (t, tuple(tags[i] for i in chosen[t]))
-            hit = self._validated.get(fit_key)
-            if hit is None:
-                val_counts: Counter = Counter()
-                scores, rel = self._validate_target(X, chosen[t], j, val_counts)
-                hit = (scores, rel, val_counts)
-                self._validated[fit_key] = hit
-            scores, rel, val_counts = hit
+            (scores, rel), val_counts = self._memo(
+                self._validated, fit_key, lambda c: self._validate_target(X, chosen[t], j, c, fit_key[1])
+            )
             counts.update(val_counts)
             metrics[f"mre_validation_{t}"] = scores["mre"]
             metrics[f"nrmse_validation_{t}"] = scores["nrmse"]

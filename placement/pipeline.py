@@ -230,8 +230,8 @@ def run_study(
     """
     import optuna
 
-    from . import search
-    from .report.writer import ReportInput, write_reports
+    from . import robustness, search
+    from .report.writer import ReportInput, report_tables, write_reports
     from .storage import resolve
 
     say = log or (lambda _msg: None)
@@ -287,7 +287,15 @@ def run_study(
     validation: dict[str, Any] | None = None
     if stored is None:
         evaluator = build_evaluator(config, signals, indices)
-        objective = search.Objective(evaluator, space, catalog, metric_names=config.metric_names(), budget=config.search.budget, max_mre=config.search.max_mre)
+        objective = search.Objective(
+            evaluator,
+            space,
+            catalog,
+            metric_names=config.metric_names(),
+            budget=config.search.budget,
+            max_mre=config.search.max_mre,
+            extras=robustness.SearchExtras.from_config(config),
+        )
         if evaluator.validation.size:
             validation = {
                 "n_pool": int(evaluator.pool.size),
@@ -364,22 +372,23 @@ def run_study(
     }
     timings["_t0"] = t_start
     t = time.perf_counter()
-    reports = write_reports(
-        ReportInput(
-            config=config,
-            trials=all_trials,
-            baselines=baselines,
-            baseline_answers=answers,
-            smap=smap,
-            signals=signals,
-            facts=facts,
-            validation=validation,
-            storage_url=spec.dashboard_url or "memory",
-        ),
-        out,
-        timings=timings,
-        debug=debug,
+    data = ReportInput(
+        config=config,
+        trials=all_trials,
+        baselines=baselines,
+        baseline_answers=answers,
+        smap=smap,
+        signals=signals,
+        facts=facts,
+        validation=validation,
+        storage_url=spec.dashboard_url or "memory",
     )
+    tables = report_tables(data)
+    if evaluator is not None:
+        # The robustness columns need the evaluator (fallback fits, tire variants): not
+        # for --report-only, whose tables are what the stored trials say.
+        tables.pareto, tables.baselines, facts["robustness"] = robustness.report_tables(config, evaluator, tables.pareto, tables.baselines, log=say)
+    reports = write_reports(data, out, tables=tables, timings=timings, debug=debug)
     say(f"reports: {len(reports.files)} files in {out} ({time.perf_counter() - t:.1f} s)")
     return StudyResult(
         out_dir=out,

@@ -63,6 +63,7 @@ from optuna.trial import FrozenTrial, TrialState
 
 from .config import SpaceConfig, StudyConfig
 from .errors import ConfigError, PlacementError
+from .robustness import SEARCH_VALUES
 from .seeds import worker_seed
 from .sensors import Placement, SensorCatalog, SensorSet
 from .storage import (
@@ -117,6 +118,8 @@ ATTR_ENQUEUED = "enqueued_as"
 _TRIAL_OWN_ATTRS: frozenset[str] = frozenset({ATTR_DUPLICATE, ATTR_ENQUEUED})
 #: Top-level user attributes copied from the evaluation for optuna-dashboard.
 VALIDATION_ATTRS = ("mre_pool_sd", "mre_validation", "mre_validation_lo", "mre_validation_hi")
+#: Robustness attributes copied likewise (placement.robustness).
+ROBUSTNESS_ATTRS = ("update_hz", "mre_one_lost", "mre_one_lost_pool")
 
 
 # ----------------------------------------------------------------------- the space
@@ -286,6 +289,9 @@ class Objective:
         Euro; constraint ``cost − budget ≤ 0``.
     max_mre : float, optional
         Constraint on the combined ``mre`` (in %): ``mre − max_mre ≤ 0``.
+    extras : placement.robustness.SearchExtras, optional
+        Adds ``update_hz`` and (when asked) the one-lost errors to every trial, and
+        their constraints ``min_update_hz`` / ``max_mre_one_lost``.
     """
 
     def __init__(
@@ -297,7 +303,9 @@ class Objective:
         metric_names: Sequence[str] = ("cost", "mre"),
         budget: float | None = None,
         max_mre: float | None = None,
+        extras: Any = None,
     ) -> None:
+        self.extras = extras  # placement.robustness.SearchExtras: update rate, one-lost fallbacks
         self.evaluator = evaluator
         self.space = space
         self.catalog = catalog
@@ -334,9 +342,14 @@ class Objective:
         result = self.evaluator.evaluate(sensor_set)
         self.n_evaluated += 1
         metrics = {k: float(v) for k, v in result.metrics.items()}
-        values = [float(result.cost)] + [metrics.get(m, float("nan")) for m in self.metric_names[1:]]
+        if self.extras is not None:
+            metrics.update(self.extras.metrics(self.evaluator, sensor_set, result))
+        # An objective may read another metric (mre_one_lost: the fallbacks' pool score).
+        values = [float(result.cost)] + [metrics.get(SEARCH_VALUES.get(m, m), float("nan")) for m in self.metric_names[1:]]
         ok = all(math.isfinite(v) for v in values) and math.isfinite(metrics.get("mre", float("nan")))
         constraints = self._constraints(float(result.cost), metrics.get("mre"))
+        if self.extras is not None:
+            constraints.update(self.extras.constraints(metrics))
         attrs.update(
             {
                 ATTR_COST: float(result.cost),
@@ -344,6 +357,7 @@ class Objective:
                 # Beside the search's own score, for the dashboard: the validated error of the
                 # same set (never an objective or a constraint: the search does not see it).
                 **{k: _clean(metrics[k]) for k in VALIDATION_ATTRS if k in metrics},
+                **{k: _clean(metrics[k]) for k in ROBUSTNESS_ATTRS if k in metrics},
                 ATTR_FEASIBLE: bool(ok and all(c <= 0 for c in constraints.values())),
                 ATTR_RESULT: _clean(
                     {
@@ -486,11 +500,12 @@ def make_sampler(
 def config_fingerprint(config: StudyConfig, space: SearchSpace) -> str:
     """Hash of everything that changes what a configuration scores.
 
-    A study may be resumed only with the same fingerprint: the same data, seed,
+    A study may be resumed only with the same fingerprint (``robustness`` only changes
+    the reports): the same data, seed,
     sensitivity, catalog, estimator, evaluation, targets, objectives, constraints
     and sensor space.  The sampler, trial count, storage and reports may change.
     """
-    relevant = config.model_dump(exclude={"search": {"n_trials", "sampler", "population_size", "storage", "n_sparse"}, "report": True, "description": True, "baselines": True})
+    relevant = config.model_dump(exclude={"search": {"n_trials", "sampler", "population_size", "storage", "n_sparse"}, "report": True, "description": True, "baselines": True, "robustness": True})
     text = json.dumps({"config": relevant, "space": space.signature()}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -15,10 +15,12 @@ __all__ = ["STREAMS", "study_seeds", "worker_seed"]
 #: The named streams, in spawn order (append only).
 #: ``design``: the training design's sampling; ``evaluation``: the search pool's
 #: splits and sensor noise; ``validation``: the pool/validation split, the
-#: validation block's own sensor noise and the bootstrap resamples; ``sampler``: the
-#: outer loop's sampler (a one-process run, and worker 0 of a parallel one);
-#: ``workers``: the parent of the samplers of workers 1, 2, … (one child each).
-STREAMS: tuple[str, ...] = ("design", "evaluation", "validation", "sampler", "workers")
+#: validation block's own sensor noise and the bootstrap resamples; ``tire_variants``:
+#: the tolerances drawn for the tires of the same line (``placement.robustness``);
+#: ``sampler``: the outer loop's sampler (a one-process run, and worker 0 of a
+#: parallel one); ``workers``: the parent of the samplers of workers 1, 2, … (one
+#: child each).
+STREAMS: tuple[str, ...] = ("design", "evaluation", "validation", "tire_variants", "sampler", "workers")
 
 
 def study_seeds(seed: int) -> dict[str, int]:

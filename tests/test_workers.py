@@ -35,7 +35,7 @@ from hypothesis import strategies as st
 
 from placement import search as psearch
 from placement import storage as pst
-from placement.seeds import study_seeds, worker_seed
+from placement.seeds import STREAMS, study_seeds, worker_seed
 from placement.errors import ConfigError
 from placement.run import main
 
@@ -212,7 +212,7 @@ def test_worker_seeds_are_distinct_and_worker_zero_is_the_runners() -> None:
     seeds = [worker_seed(7, k) for k in range(64)]
     assert len(set(seeds)) == 64
     assert seeds[0] == study_seeds(7)["sampler"]  # a one-process run's sampler seed
-    workers_stream = np.random.SeedSequence(7).spawn(5)[4]  # the ``workers`` stream of placement.seeds
+    workers_stream = np.random.SeedSequence(7).spawn(len(STREAMS))[STREAMS.index("workers")]
     assert seeds[3] == int(workers_stream.spawn(3)[2].generate_state(1)[0])
     assert worker_seed(8, 1) != worker_seed(7, 1)
     with pytest.raises(ValueError):

@@ -27,7 +27,7 @@ from ..config import StudyConfig
 from ..errors import PlacementWarning
 from ..sensors import SensorSet
 
-__all__ = ["ReportInput", "Reports", "write_reports"]
+__all__ = ["ReportInput", "Tables", "Reports", "report_tables", "write_reports"]
 
 
 @dataclass
@@ -65,6 +65,15 @@ class ReportInput:
     facts: dict[str, Any]
     validation: Mapping[str, Any] | None
     storage_url: str
+
+
+@dataclass
+class Tables:
+    """The three tables of a study, before they are written (:func:`report_tables`)."""
+
+    trials: pd.DataFrame
+    pareto: pd.DataFrame
+    baselines: pd.DataFrame
 
 
 @dataclass
@@ -114,30 +123,11 @@ def _move_into(tmp: Path, out: Path) -> list[Path]:
     return moved
 
 
-def write_reports(data: ReportInput, out: Path, *, timings: dict[str, float], debug: bool = False) -> Reports:
-    """Write every report file of a study into ``out``.
-
-    Parameters
-    ----------
-    data : ReportInput
-    out : Path
-        The results folder (exists).
-    timings : dict
-        Seconds per stage so far; ``reports`` and ``total`` are added (the
-        caller's ``total`` start is ``timings["_t0"]`` when given).
-    debug : bool
-        Let figure errors propagate instead of noting them.
-
-    Returns
-    -------
-    Reports
-    """
-    from .sensitivity import write_sensitivity_csv
-    from .summary import summary_markdown, write_summary
-    from .tables import baselines_frame, features_frame, pareto_frame, trial_row, trials_frame
+def report_tables(data: ReportInput) -> Tables:
+    """``trials``, ``pareto`` and ``baselines`` of a study from its trials and baseline answers."""
+    from .tables import baselines_frame, pareto_frame, trial_row, trials_frame
 
     config = data.config
-    t = time.perf_counter()
     trials = trials_frame(data.trials, targets=config.targets)
     objectives = config.metric_names()
     pareto = pareto_frame(trials, objectives=objectives)
@@ -151,6 +141,38 @@ def write_reports(data: ReportInput, out: Path, *, timings: dict[str, float], de
             attrs = dict(data.baseline_answers.get(name, {"config_key": s.key}))
             rows[name] = {"number": pd.NA, **trial_row(attrs, targets=config.targets)}
     base = baselines_frame(rows, pareto, objectives=objectives, reference=_paper_reference(data.baselines))
+    return Tables(trials=trials, pareto=pareto, baselines=base)
+
+
+def write_reports(data: ReportInput, out: Path, *, tables: Tables | None = None, timings: dict[str, float], debug: bool = False) -> Reports:
+    """Write every report file of a study into ``out``.
+
+    Parameters
+    ----------
+    data : ReportInput
+    out : Path
+        The results folder (exists).
+    tables : Tables, optional
+        The tables to write (default :func:`report_tables` of ``data``; the
+        pipeline adds the robustness columns first).
+    timings : dict
+        Seconds per stage so far; ``reports`` and ``total`` are added (the
+        caller's ``total`` start is ``timings["_t0"]`` when given).
+    debug : bool
+        Let figure errors propagate instead of noting them.
+
+    Returns
+    -------
+    Reports
+    """
+    from .sensitivity import write_sensitivity_csv
+    from .summary import summary_markdown, write_summary
+    from .tables import features_frame
+
+    config = data.config
+    t = time.perf_counter()
+    tables = tables or report_tables(data)
+    trials, pareto, base = tables.trials, tables.pareto, tables.baselines
 
     notes: list[str] = []
     dashboard = None if data.storage_url == "memory" else f"optuna-dashboard {data.storage_url}"
