@@ -204,10 +204,11 @@ def run_study(
     workers : WorkerOptions, optional
         Worker processes and their heartbeats; default one worker, in this process.
     report_only : bool
-        Run no trial: the reports of the stored study.  The training data is
-        neither simulated nor loaded (a dataset is read only for its signal
-        figures) and no feature index is computed; baselines the search never
-        reached are reported without numbers.
+        Run no trial: the reports of the stored study (a missing study is refused
+        before any work).  The data, the feature indices and the evaluator are
+        still built: the robustness columns of the front and the baselines refit
+        their sets (``placement.robustness.report_tables``), and baselines the
+        search never reached are evaluated, as after a search.
     fresh : bool
         Delete a stored study of the same name first instead of resuming it.
     progress : bool
@@ -250,13 +251,9 @@ def run_study(
     # 1. data ------------------------------------------------------------------
     check_results_dir(config.results_dir())  # a folder we may not write: refused before any work
     t = time.perf_counter()
-    signals = None
-    if stored is None or (config.data.source == "dataset" and config.report.figures and config.report.signals):
-        signals, data_text = load_data(config)
-    else:
-        data_text = str(stored.study.user_attrs.get("data", f"{config.data.source} (not reloaded for --report-only)"))
+    signals, data_text = load_data(config)
     timings["data"] = time.perf_counter() - t
-    say(f"data: {data_text} ({timings['data']:.1f} s)" if signals is not None else f"data: {data_text} (as stored with the study; not reloaded for --report-only)")
+    say(f"data: {data_text} ({timings['data']:.1f} s)")
 
     # 2. sensitivity: indices for selection, the map for the report ------------
     t = time.perf_counter()
@@ -270,7 +267,7 @@ def run_study(
         # The design runs feed both the feature indices and the 21-area map: simulate (or read) once.
         runs, sensitivity_text = sensitivity_runs(config)
         indices = (
-            feature_indices(None, distributions, n_nodes=n_nodes, signals=runs, windows=config.features.windows) if config.sensitivity.selection == "mdrm" and stored is None else None
+            feature_indices(None, distributions, n_nodes=n_nodes, signals=runs, windows=config.features.windows) if config.sensitivity.selection == "mdrm" else None
         )
         smap = sensitivity_map(None, distributions, statistic=config.sensitivity.statistic, n_nodes=n_nodes, signals=_map_geometry(runs))
     n_sens_warnings = sum(1 for w in caught if issubclass(w.category, PlacementWarning))
@@ -280,32 +277,28 @@ def run_study(
         f"{sensitivity_text} ({timings['sensitivity']:.1f} s)"
     )
 
-    # 3. evaluator and objective (not for --report-only) --------------------------
+    # 3. evaluator and objective -----------------------------------------------------
     catalog = config.catalog()
     baselines = config.baseline_sets()
-    evaluator = objective = None
+    evaluator = build_evaluator(config, signals, indices)
+    objective = search.Objective(
+        evaluator,
+        space,
+        catalog,
+        metric_names=config.metric_names(),
+        budget=config.search.budget,
+        max_mre=config.search.max_mre,
+        extras=robustness.SearchExtras.from_config(config),
+    )
     validation: dict[str, Any] | None = None
-    if stored is None:
-        evaluator = build_evaluator(config, signals, indices)
-        objective = search.Objective(
-            evaluator,
-            space,
-            catalog,
-            metric_names=config.metric_names(),
-            budget=config.search.budget,
-            max_mre=config.search.max_mre,
-            extras=robustness.SearchExtras.from_config(config),
-        )
-        if evaluator.validation.size:
-            validation = {
-                "n_pool": int(evaluator.pool.size),
-                "n_validation": int(evaluator.validation.size),
-                "scheme": _pool_scheme(config),
-                "n_bootstrap": int(config.evaluation.n_bootstrap),
-                "confidence": float(config.evaluation.confidence),
-            }
-    else:
-        validation = stored.study.user_attrs.get("validation")
+    if evaluator.validation.size:
+        validation = {
+            "n_pool": int(evaluator.pool.size),
+            "n_validation": int(evaluator.validation.size),
+            "scheme": _pool_scheme(config),
+            "n_bootstrap": int(config.evaluation.n_bootstrap),
+            "confidence": float(config.evaluation.confidence),
+        }
 
     # 4. storage and search (the first writes) -----------------------------------
     out = config.results_dir()
@@ -314,7 +307,6 @@ def run_study(
     if stored is not None:
         outcome = stored
     else:
-        assert objective is not None
         sparse = search.sparse_layouts(
             indices, space, catalog, driving_inputs=config.sensitivity.driving_inputs, targets=config.targets, n=config.search.n_sparse
         )
@@ -350,13 +342,11 @@ def run_study(
     # 5. reports -------------------------------------------------------------------
     all_trials = outcome.study.get_trials(deepcopy=False)
     reached = {t.user_attrs.get(search.ATTR_KEY) for t in search.counted_trials(all_trials)}
-    answers: dict[str, dict[str, Any]] = {}
-    if objective is not None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", PlacementWarning)
-            # Baselines the search did not reach (fewer trials than enqueued): evaluated
-            # here, outside the study, so that baselines.csv always has their numbers.
-            answers = {name: objective.evaluate_set(s) for name, s in baselines.items() if s.key not in reached}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlacementWarning)
+        # Baselines the search did not reach (fewer trials than enqueued): evaluated
+        # here, outside the study, so that baselines.csv always has their numbers.
+        answers = {name: objective.evaluate_set(s) for name, s in baselines.items() if s.key not in reached}
     facts = {
         "data": data_text,
         "sensitivity_source": sensitivity_text,
@@ -384,10 +374,8 @@ def run_study(
         storage_url=spec.dashboard_url or "memory",
     )
     tables = report_tables(data)
-    if evaluator is not None:
-        # The robustness columns need the evaluator (fallback fits, tire variants): not
-        # for --report-only, whose tables are what the stored trials say.
-        tables.pareto, tables.baselines, facts["robustness"] = robustness.report_tables(config, evaluator, tables.pareto, tables.baselines, log=say)
+    # The robustness columns refit the front's and the baselines' sets (fallbacks, tire variants).
+    tables.pareto, tables.baselines, facts["robustness"] = robustness.report_tables(config, evaluator, tables.pareto, tables.baselines, log=say)
     reports = write_reports(data, out, tables=tables, timings=timings, debug=debug)
     say(f"reports: {len(reports.files)} files in {out} ({time.perf_counter() - t:.1f} s)")
     return StudyResult(

@@ -84,10 +84,11 @@ def test_one_process_and_two_workers_run_the_same_engine(tmp_path: Path) -> None
     assert all(o is not None for o in owners), owners
     pids = {o.split(":")[1] for o in owners}
     assert str(os.getpid()) not in pids and {o.rsplit(":", 1)[1] for o in owners} <= {"0", "1"}
-    # --report-only rebuilds neither the training data nor the feature indices
-    status, report_text = run_cli(str(study_file(tmp_path, "two")), "--out", str(two), "--report-only")
+    # --report-only runs no trial and rebuilds the same tables
+    status, report_text = run_cli(str(study_file(tmp_path, "two")), "--out", str(two / "again"), "--report-only", "--storage", str(two / "study.journal"))
     assert status == 0, report_text
-    assert "not reloaded for --report-only" in report_text and "sensitivity: 0 feature indices" in report_text, report_text[-1500:]
+    assert "search: 0 new trials (14 before)" in report_text, report_text[-1500:]
+    pd.testing.assert_frame_equal(pd.read_csv(two / "again" / "pareto.csv"), pd.read_csv(two / "pareto.csv"))
     # the run's own counts are the summary's
     trials = pd.read_csv(two / "trials.csv")
     evaluations = int((trials["duplicate_of"].isna() & trials["config_key"].fillna("").ne("")).sum())
