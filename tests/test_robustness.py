@@ -3,6 +3,8 @@ another tire of the line, and the three-objective search."""
 
 from __future__ import annotations
 
+import os
+
 import contextlib
 import io
 import math
@@ -208,9 +210,13 @@ def test_three_objective_study_runs_and_the_storage_has_three_directions(tmp_pat
     assert study.metric_names == ["cost", "mre", "mre_one_lost"]
     assert all(len(t.values) == 3 for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE)
     detail = _dashboard_detail(storage, study._study_id)
-    if detail is not None:  # optuna-dashboard installed: its API serves three named directions
-        assert detail["directions"] == ["minimize"] * 3
-        assert detail["objective_names"] == ["cost", "mre", "mre_one_lost"]
+    if detail is None:
+        # the storage's three directions were checked above; the dashboard's view needs the extra
+        if os.environ.get("CI"):
+            pytest.fail("optuna-dashboard is not installed in CI (pip install -e '.[dashboard]')")
+        pytest.skip("optuna-dashboard not installed (pip install -e '.[dashboard]'): its API view not checked")
+    assert detail["directions"] == ["minimize"] * 3
+    assert detail["objective_names"] == ["cost", "mre", "mre_one_lost"]
 
 
 def _dashboard_detail(storage: optuna.storages.BaseStorage, study_id: int) -> dict | None:
