@@ -518,7 +518,7 @@ class StudyConfig(_Model):
     evaluation: EvaluationConfig = EvaluationConfig()
     features: FeaturesConfig = FeaturesConfig()
     search: SearchConfig = SearchConfig()
-    baselines: dict[str, dict[str, Any]] = Field(default_factory=lambda: {k: {p: list(r) for p, r in v.items()} for k, v in PAPER_BASELINES.items()})
+    baselines: dict[str, Union[str, dict[str, Any]]] = Field(default_factory=lambda: {k: {p: list(r) for p, r in v.items()} for k, v in PAPER_BASELINES.items()})
     report: ReportConfig = ReportConfig()
     robustness: RobustnessConfig = RobustnessConfig()
 
@@ -637,8 +637,67 @@ class StudyConfig(_Model):
 # ----------------------------------------------------------------------- validation
 
 
-def _baseline_set(spec: Mapping[str, Any], catalog: SensorCatalog, path: str) -> SensorSet:
-    """``{position: [responses]}`` or ``{position: {responses: [...], count: n}}`` → SensorSet."""
+_KEY_PART = re.compile(r"^([a-z_]+):([A-Za-z_]+):([123]+)x([1-9][0-9]*)$")
+
+
+def _baseline_from_key(key: str, catalog: SensorCatalog, path: str) -> SensorSet:
+    """A ``config_key`` as trials.csv writes it (``crown:displacement:2x1|sidewall_r:accelerometer:13x1``) → SensorSet.
+
+    The type may also be given by its symbol (``crown:U:2x1``).
+
+    Any set the search can reach can be replayed this way, whatever counts its
+    types have at one position.
+    """
+    placements = []
+    for part in key.split("|"):
+        m = _KEY_PART.match(part.strip())
+        if m is None:
+            raise ConfigError(
+                f"{path}: {_preview(part)} is not a placement key position:type:AXESxCOUNT; copy a config_key from trials.csv, "
+                "e.g. crown:displacement:2x1|sidewall_r:accelerometer:13x1"
+            )
+        position, kind, axes, count = m.groups()
+        if position not in POSITIONS:
+            raise ConfigError(f"{path}: unknown position {_preview(position)}; {_closest(position, POSITIONS)}")
+        names = {n: n for n in catalog.names()} | {catalog[n].symbol: n for n in catalog.names()}
+        if kind not in names:
+            raise ConfigError(f"{path}: unknown sensor type {_preview(kind)}; {_closest(kind, list(names))}")
+        sensor = names[kind]
+        if len(set(axes)) != len(axes):
+            raise ConfigError(f"{path}: {_preview(part)} lists an axis twice; list each once")
+        placements.append(Placement(position, sensor, tuple(int(a) for a in sorted(axes)), int(count)))
+    keys = [(p.position, p.sensor) for p in placements]
+    if len(set(keys)) != len(keys):
+        raise ConfigError(f"{path}: {_preview(key)} names one sensor type twice at one position; give it once with all its axes")
+    return SensorSet(tuple(placements))
+
+
+def _baseline_group(entry: Any, where: str) -> tuple[list[str], int]:
+    """One ``[responses]`` or ``{responses: [...], count: n}`` group of a position."""
+    count: Any = 1
+    responses: Any = entry
+    if isinstance(entry, Mapping):
+        unknown = [k for k in entry if k not in ("responses", "count")]
+        if unknown:
+            raise ConfigError(f"{where}: unknown key {_preview(unknown[0])}; {_closest(unknown[0], ['responses', 'count'])}")
+        responses, count = entry.get("responses"), entry.get("count", 1)
+    if not isinstance(responses, list) or not responses or not all(isinstance(r, str) for r in responses):
+        raise ConfigError(f"{where}: must be a non-empty list of responses, got {_preview(responses)}; e.g. [A1, A3]")
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ConfigError(f"{where}.count: must be an integer >= 1, got {_preview(count)}")
+    return responses, count
+
+
+def _baseline_set(spec: Any, catalog: SensorCatalog, path: str) -> SensorSet:
+    """A baseline → SensorSet.
+
+    Forms: a ``config_key`` string; ``{position: [responses]}``; ``{position:
+    {responses: [...], count: n}}``; or ``{position: [{responses: [...], count: n},
+    ...]}``, one group per sensor type, so that types at one position may have
+    different counts.
+    """
+    if isinstance(spec, str):
+        return _baseline_from_key(spec, catalog, path)
     if not isinstance(spec, Mapping) or not spec:
         raise ConfigError(f"{path}: must map positions to responses, got {_preview(spec)}; e.g. {{sidewall_r: [A1, A3]}}")
     placements = []
@@ -646,26 +705,22 @@ def _baseline_set(spec: Mapping[str, Any], catalog: SensorCatalog, path: str) ->
         where = f"{path}.{_key(position)}"
         if position not in POSITIONS:
             raise ConfigError(f"{where}: unknown position {_preview(position)}; {_closest(position, POSITIONS)}")
-        count: Any = 1
-        responses: Any = entry
-        if isinstance(entry, Mapping):
-            unknown = [k for k in entry if k not in ("responses", "count")]
-            if unknown:
-                raise ConfigError(f"{where}: unknown key {_preview(unknown[0])}; {_closest(unknown[0], ['responses', 'count'])}")
-            responses, count = entry.get("responses"), entry.get("count", 1)
-        if not isinstance(responses, list) or not responses or not all(isinstance(r, str) for r in responses):
-            raise ConfigError(f"{where}: must be a non-empty list of responses, got {_preview(responses)}; e.g. [A1, A3]")
-        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-            raise ConfigError(f"{where}.count: must be an integer >= 1, got {_preview(count)}")
-        by_type: dict[str, list[int]] = {}
-        for r in responses:
-            if r not in RESPONSES:
-                raise ConfigError(f"{where}: unknown response {_preview(r)}; {_closest(r, RESPONSES)}")
-            by_type.setdefault(catalog.type_of_response(r).name, []).append(int(r[-1]))
-        for t, axes in by_type.items():
-            if len(set(axes)) != len(axes):
-                raise ConfigError(f"{where}: lists a response twice, got {_preview(responses)}; list each once")
-            placements.append(Placement(position, t, tuple(axes), count))
+        groups = entry if isinstance(entry, list) and entry and all(isinstance(g, Mapping) for g in entry) else [entry]
+        seen_types: set[str] = set()
+        for g in groups:
+            responses, count = _baseline_group(g, where)
+            by_type: dict[str, list[int]] = {}
+            for r in responses:
+                if r not in RESPONSES:
+                    raise ConfigError(f"{where}: unknown response {_preview(r)}; {_closest(r, RESPONSES)}")
+                by_type.setdefault(catalog.type_of_response(r).name, []).append(int(r[-1]))
+            for t, axes in by_type.items():
+                if len(set(axes)) != len(axes):
+                    raise ConfigError(f"{where}: lists a response twice, got {_preview(responses)}; list each once")
+                if t in seen_types:
+                    raise ConfigError(f"{where}: two groups of {t}; give one sensor type once per position")
+                seen_types.add(t)
+                placements.append(Placement(position, t, tuple(axes), count))
     return SensorSet(tuple(placements))
 
 

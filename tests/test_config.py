@@ -264,3 +264,42 @@ def test_every_key_is_documented() -> None:
     documented = _documented_keys()
     missing = sorted(k for k in _schema_keys(StudyConfig) if k not in documented)
     assert not missing, f"docs/study-file.md lacks {missing}"
+
+
+def test_any_set_the_search_reaches_can_be_written_as_a_baseline() -> None:
+    """A config_key copied from trials.csv replays as a baseline; so do per-type count groups."""
+    from placement.search import SearchSpace
+
+    raw = {
+        "name": "replay",
+        "space": {"positions": ["sidewall_l"], "max_count": 2},
+        "data": {"design": {"name": "paper", "n": 20}},
+        "baselines": {"one": {"sidewall_l": ["A1"]}},
+    }
+    config = parse_config(raw)
+    space = SearchSpace.from_config(config.space)
+    keys = [s.key for s in space.enumerate()]  # 15³ − 1 sets: three types × (off, or 7 axis subsets × count 1–2)
+    # every 37th set, mixed types and counts at one position included
+    sample = keys[::37]
+    assert any(k.count("sidewall_l:") == 2 and "x2" in k for k in sample)
+    back = parse_config({**raw, "baselines": {f"b{i}": k for i, k in enumerate(sample)}}).baseline_sets()
+    assert [b.key for b in back.values()] == sample
+    grouped = parse_config(
+        {**raw, "baselines": {"g": {"sidewall_l": [{"responses": ["LE1", "LE2"], "count": 2}, {"responses": ["U3"]}]}}}
+    ).baseline_sets()["g"]
+    assert grouped.key == "sidewall_l:displacement:3x1|sidewall_l:strain_gauge:12x2"
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("crown:X:2x1", r"^baselines\.k: unknown sensor type 'X'"),
+        ("crown:A:12", r"^baselines\.k: 'crown:A:12' is not a placement key"),
+        ("sidewall_l:LE:2x2|sidewall_l:strain_gauge:3x1", r"names one sensor type twice at one position"),
+        ({"crown": [{"responses": ["A1"]}, {"responses": ["A2"]}]}, r"^baselines\.k\.crown: two groups of accelerometer"),
+    ],
+)
+def test_bad_baseline_keys_and_groups_are_named(spec, message) -> None:
+    raw = {"name": "replay", "space": {"max_count": 2}, "data": {"design": {"name": "paper", "n": 20}}, "baselines": {"k": spec}}
+    with pytest.raises(ConfigError, match=message):
+        parse_config(raw)
