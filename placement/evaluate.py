@@ -283,7 +283,9 @@ class EvaluationResult:
         result was computed (a cached answer keeps them).
     warnings : dict
         Counts by warning class name: ``FeatureWarning`` curves (condition ×
-        passage) on which a feature was not found; ``MeasurementWarning`` channel
+        passage) on which a feature was not found, or whose windows fell back to
+        the rated contact length because the curve did not show the patch
+        (``rated_window``, with ``windows="estimated"``); ``MeasurementWarning`` channel
         readings that clipped; ``SensitivityWarning`` candidate features whose index
         is missing or NaN (per target); ``MetricWarning`` undefined metrics.
     cached : bool
