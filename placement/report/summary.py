@@ -645,7 +645,8 @@ def _diagnostics(trials: pd.DataFrame, front: pd.DataFrame, facts: Mapping[str, 
     lines.append(
         f"- **Features not found**: {_count(fw)} (curve, feature) cases over {_count(n_sets)} sets, about {_rate(fw, n_sets)} per set{drop_text}. "
         "A curve without enough significant extrema gives NaN for that feature; features with NaN are dropped before selection. "
-        "This does not bias the error, it narrows the features available."
+        "The count also holds curves whose windows fell back to the rated contact length because the curve itself did not show "
+        "the patch (estimated windows). Neither biases the error; they narrow the features available."
     )
     sw = total("SensitivityWarning")
     if sw:
