@@ -184,7 +184,7 @@ def test_diagnostics_explain_each_count_with_readable_numbers() -> None:
     md = summary(front(), baselines())
     diag = md.split("## Diagnostics")[1]
     assert "4,572,539 (curve, feature) cases" in diag and "about 762,090 per set" in diag
-    assert "does not bias the error, it narrows the features available" in diag
+    assert "Neither biases the error; they narrow the features available" in diag
     assert "5,267 MDRM indices" in diag
     assert "in 1 of 6 sets no feature reached the MDRM threshold" in diag
     assert "3 readings clipped" in diag and "in 1 of 6 sets (0 on the front)" in diag
