@@ -26,6 +26,7 @@ from typing import Any, Iterator
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import missing_service
 import yaml
 
 from placement.run import main
@@ -52,11 +53,9 @@ _INSTALL = {"optuna-dashboard": "pip install 'placement[dashboard]'", "chromium"
 
 
 def _require(tool: str | None, what: str) -> None:
-    """Skip outside CI when ``what`` is missing; in CI (``CI=true``) fail instead."""
+    """``what`` must be installed: skip outside CI, fail in CI (``conftest.missing_service``)."""
     if tool is None:
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"CI: {what} is missing; .ci/run installs it")
-        pytest.skip(f"{what} is not installed ({_INSTALL[what]})")
+        missing_service(f"{what} is not installed ({_INSTALL[what]})")
 
 
 def _study(folder: Path, name: str, *, budget: float | None) -> Path:
@@ -99,39 +98,42 @@ def finished(tmp_path_factory) -> dict[str, Any]:
     return {"db": db, "outs": outs, "folder": folder}
 
 
+@contextlib.contextmanager
+def _serving(storage: str, log_path: Path) -> Iterator[str]:
+    """``optuna-dashboard`` on ``storage`` at a free port of 127.0.0.1, once it answers; killed on exit."""
+    port = _free_port()
+    with open(log_path, "wb") as log:
+        proc = subprocess.Popen(
+            [DASHBOARD, storage, "--host", "127.0.0.1", "--port", str(port)], stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+        )
+        base = f"http://127.0.0.1:{port}"
+        try:
+            deadline = time.monotonic() + 60
+            while True:
+                try:
+                    _get(f"{base}/api/studies")
+                    break
+                except OSError:
+                    if proc.poll() is not None or time.monotonic() > deadline:
+                        raise AssertionError(f"optuna-dashboard did not answer: {log_path.read_text()}") from None
+                    time.sleep(0.2)
+            yield base
+        finally:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGTERM)
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+
+
 @pytest.fixture(scope="module")
 def dashboard(finished) -> Iterator[str]:
-    """``optuna-dashboard`` on a free port of 127.0.0.1; killed at teardown."""
+    """``optuna-dashboard`` on the two studies' SQLite file; killed at teardown."""
     _require(DASHBOARD, "optuna-dashboard")
-    port = _free_port()
-    log = open(finished["folder"] / "dashboard.log", "wb")
-    proc = subprocess.Popen(
-        [DASHBOARD, f"sqlite:///{finished['db']}", "--host", "127.0.0.1", "--port", str(port)],
-        stdout=log,
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
-    base = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 60
-        while True:
-            try:
-                _get(f"{base}/api/studies")
-                break
-            except OSError:
-                if proc.poll() is not None or time.monotonic() > deadline:
-                    raise AssertionError(f"optuna-dashboard did not answer: {(finished['folder'] / 'dashboard.log').read_text()}") from None
-                time.sleep(0.2)
+    with _serving(f"sqlite:///{finished['db']}", finished["folder"] / "dashboard.log") as base:
         yield base
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        log.close()
 
 
 def _study_ids(base: str) -> dict[str, int]:
@@ -248,33 +250,13 @@ def test_the_default_journal_storage_opens_in_the_dashboard(tmp_path: Path) -> N
     assert status == 0, buf.getvalue()
     journal = out / "study.journal"
     assert journal.is_file() and f"dashboard: optuna-dashboard {journal.resolve()}" in buf.getvalue()
-    port = _free_port()
-    with open(tmp_path / "dashboard.log", "wb") as log:
-        proc = subprocess.Popen([DASHBOARD, str(journal), "--host", "127.0.0.1", "--port", str(port)], stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-        try:
-            base = f"http://127.0.0.1:{port}"
-            deadline = time.monotonic() + 60
-            while True:
-                try:
-                    ids = _study_ids(base)
-                    break
-                except OSError:
-                    if proc.poll() is not None or time.monotonic() > deadline:
-                        raise AssertionError((tmp_path / "dashboard.log").read_text()) from None
-                    time.sleep(0.2)
-            detail = _get(f"{base}/api/studies/{ids['dash_journal']}?after=0")
-            assert detail["objective_names"] == ["cost", "mre"]
-            trials = pd.read_csv(out / "trials.csv")
-            assert len(detail["trials"]) == len(trials)
-            # the old constraint list reaches the dashboard: infeasible trials have a positive value
-            complete = [t for t in detail["trials"] if t["state"] == "Complete"]
-            over = [t for t in complete if _attrs(t).get("feasible") == "False"]
-            assert over and all(len(t["constraints"]) == 1 and t["constraints"][0] > 0 for t in over)
-        finally:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, signal.SIGTERM)
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
+    with _serving(str(journal), tmp_path / "dashboard.log") as base:
+        ids = _study_ids(base)
+        detail = _get(f"{base}/api/studies/{ids['dash_journal']}?after=0")
+        assert detail["objective_names"] == ["cost", "mre"]
+        trials = pd.read_csv(out / "trials.csv")
+        assert len(detail["trials"]) == len(trials)
+        # the old constraint list reaches the dashboard: infeasible trials have a positive value
+        complete = [t for t in detail["trials"] if t["state"] == "Complete"]
+        over = [t for t in complete if _attrs(t).get("feasible") == "False"]
+        assert over and all(len(t["constraints"]) == 1 and t["constraints"][0] > 0 for t in over)

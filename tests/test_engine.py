@@ -8,7 +8,6 @@ tmpfs in a mount namespace of the child's own); no mocks.
 from __future__ import annotations
 
 import contextlib
-import io
 import os
 import shutil
 import socket
@@ -20,13 +19,13 @@ import numpy as np
 import optuna
 import pandas as pd
 import pytest
+from conftest import run_cli, tiny_study
 import yaml
 
 from placement import search
 from placement.config import parse_config
 from placement.errors import StorageFault
 from placement.pipeline import build_evaluator, load_data
-from placement.run import main
 from placement.seeds import STREAMS, study_seeds, worker_seed
 from placement.storage import ATTR_WORKER, BufferedJournal, resolve, storage_fault
 
@@ -34,22 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def study_file(folder: Path, name: str, *, n_trials: int = 14, design: dict | None = None, seed: int = 0) -> Path:
-    spec = yaml.safe_load((ROOT / "studies" / "tiny.yaml").read_text())
-    spec.update(name=name, seed=seed)
-    spec["search"]["n_trials"] = n_trials
-    if design is not None:
-        spec["data"]["design"] = design
-    spec["report"] = {"figures": False, "signals": False}
-    path = folder / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(spec))
-    return path
-
-
-def run_cli(*args: str) -> tuple[int, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        status = main([*args, "--no-progress"])
-    return status, out.getvalue() + err.getvalue()
+    return tiny_study(folder, name, n_trials=n_trials, design=design, seed=seed)
 
 
 def journal_study(path: Path, name: str) -> optuna.Study:

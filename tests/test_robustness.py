@@ -3,17 +3,18 @@ another tire of the line, and the three-objective search."""
 
 from __future__ import annotations
 
-import os
-
 import contextlib
+import importlib.util
 import io
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 import optuna
 import pandas as pd
 import pytest
+from conftest import missing_service
 import yaml
 
 from placement import robustness as rb
@@ -209,24 +210,20 @@ def test_three_objective_study_runs_and_the_storage_has_three_directions(tmp_pat
     assert study.directions == [optuna.study.StudyDirection.MINIMIZE] * 3
     assert study.metric_names == ["cost", "mre", "mre_one_lost"]
     assert all(len(t.values) == 3 for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE)
+    if importlib.util.find_spec("optuna_dashboard") is None:
+        # the storage's three directions were checked above; the dashboard's own view needs the extra
+        missing_service("optuna-dashboard is not installed (pip install -e '.[dashboard]'): its API view not checked")
     detail = _dashboard_detail(storage, study._study_id)
-    if detail is None:
-        # the storage's three directions were checked above; the dashboard's view needs the extra
-        if os.environ.get("CI"):
-            pytest.fail("optuna-dashboard is not installed in CI (pip install -e '.[dashboard]')")
-        pytest.skip("optuna-dashboard not installed (pip install -e '.[dashboard]'): its API view not checked")
     assert detail["directions"] == ["minimize"] * 3
     assert detail["objective_names"] == ["cost", "mre", "mre_one_lost"]
 
 
-def _dashboard_detail(storage: optuna.storages.BaseStorage, study_id: int) -> dict | None:
-    """``GET /api/studies/<id>`` of optuna-dashboard's own WSGI app, without a server (None if not installed)."""
+def _dashboard_detail(storage: optuna.storages.BaseStorage, study_id: int) -> dict:
+    """``GET /api/studies/<id>`` of optuna-dashboard's own WSGI app, without a server."""
     import json
 
-    try:
-        from optuna_dashboard import wsgi
-    except ImportError:
-        return None
+    from optuna_dashboard import wsgi
+
     app = wsgi(storage)
     status: list[str] = []
     environ = {

@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import glob
 import importlib.util
-import io
 import os
 import shutil
 import signal
@@ -29,7 +28,7 @@ import numpy as np
 import optuna
 import pandas as pd
 import pytest
-import yaml
+from conftest import missing_service, run_cli, tiny_study
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -37,7 +36,6 @@ from placement import search as psearch
 from placement import storage as pst
 from placement.seeds import STREAMS, study_seeds, worker_seed
 from placement.errors import ConfigError
-from placement.run import main
 
 ROOT = Path(__file__).resolve().parents[1]
 N_TRIALS = 14
@@ -47,22 +45,7 @@ N_TRIALS = 14
 
 def study_file(folder: Path, name: str, *, n_trials: int = N_TRIALS, budget: float | None = None) -> Path:
     """A tiny study (three positions, two types), no figures: seconds per run."""
-    spec = yaml.safe_load((ROOT / "studies" / "tiny.yaml").read_text())
-    spec["name"] = name
-    spec["search"]["n_trials"] = n_trials
-    if budget is not None:
-        spec["search"]["budget"] = budget
-    spec["report"] = {"figures": False, "signals": False}
-    path = folder / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(spec))
-    return path
-
-
-def run_cli(*args: str) -> tuple[int, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        status = main([*args, "--no-progress"])
-    return status, out.getvalue() + err.getvalue()
+    return tiny_study(folder, name, n_trials=n_trials, budget=budget)
 
 
 def cli_process(*args: str, delay: float = 0.0) -> subprocess.Popen:
@@ -136,25 +119,18 @@ def _as_postgres(cmd: list[str]) -> list[str]:
     return cmd
 
 
-def _missing_service(reason: str) -> None:
-    """Skip outside CI; in CI (``CI=true``) a service the tests need must be there."""
-    if os.environ.get("CI") == "true":
-        pytest.fail(f"CI: {reason}; .ci/run must provide it")
-    pytest.skip(reason)
-
-
 @pytest.fixture(scope="session")
 def pg_server() -> Iterator[str]:
     """A PostgreSQL server URL (the CI service, or a throw-away local one)."""
     if importlib.util.find_spec("psycopg2") is None:
-        _missing_service("no psycopg2 driver for PostgreSQL (pip install 'placement[postgres]')")
+        missing_service("no psycopg2 driver for PostgreSQL (pip install 'placement[postgres]')")
     url = os.environ.get("PLACEMENT_TEST_POSTGRES_URL")
     if url:
         yield url
         return
     bin_dir = _pg_bin()
     if bin_dir is None:
-        _missing_service("no PostgreSQL server: set PLACEMENT_TEST_POSTGRES_URL or install Debian's postgresql package")
+        missing_service("no PostgreSQL server: set PLACEMENT_TEST_POSTGRES_URL or install Debian's postgresql package")
     data = Path(tempfile.mkdtemp(prefix="placement-pg-test."))
     port = _free_port()
     if os.geteuid() == 0:
