@@ -737,20 +737,18 @@ def _walk_unknown(raw: Any, model: Any, path: str) -> None:
         origin = typing.get_origin(model)
     if origin is Union or origin is getattr(__import__("types"), "UnionType", None):
         args = [a for a in typing.get_args(model) if a is not type(None)]
-        if isinstance(raw, Mapping) and all(a in _INPUT_CLASSES.values() for a in args):
-            kind = raw.get("distribution")
-            if kind not in _INPUT_CLASSES:
-                got = f"got {_preview(kind)}" if "distribution" in raw else "got none"
-                raise ConfigError(f"{path}.distribution: must be one of uniform, normal, lognormal, {got}; e.g. {{distribution: uniform, low: 0, high: 0.1}}")
-            _walk_unknown(raw, _INPUT_CLASSES[kind], path)
-            return
-        if isinstance(raw, Mapping) and all(a in _TOLERANCE_CLASSES.values() for a in args):
-            kind = raw.get("distribution")
-            if kind not in _TOLERANCE_CLASSES:
-                got = f"got {_preview(kind)}" if "distribution" in raw else "got none"
-                raise ConfigError(f"{path}.distribution: must be one of uniform, normal, {got}; e.g. {{distribution: uniform, low: -0.05, high: 0.05}}")
-            _walk_unknown(raw, _TOLERANCE_CLASSES[kind], path)
-            return
+        # Tagged unions (input distributions, tire tolerances): the tag picks the model to walk.
+        for classes, example in (
+            (_INPUT_CLASSES, "{distribution: uniform, low: 0, high: 0.1}"),
+            (_TOLERANCE_CLASSES, "{distribution: uniform, low: -0.05, high: 0.05}"),
+        ):
+            if isinstance(raw, Mapping) and all(a in classes.values() for a in args):
+                kind = raw.get("distribution")
+                if kind not in classes:
+                    got = f"got {_preview(kind)}" if "distribution" in raw else "got none"
+                    raise ConfigError(f"{path}.distribution: must be one of {', '.join(classes)}, {got}; e.g. {example}")
+                _walk_unknown(raw, classes[kind], path)
+                return
         for a in args:
             if isinstance(a, type) and issubclass(a, BaseModel) and isinstance(raw, Mapping):
                 _walk_unknown(raw, a, path)

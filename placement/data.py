@@ -74,12 +74,6 @@ __all__ = ["Signals", "load_dataset", "read_long_csv", "read_csv_table", "defaul
 #: Version tag written into dataset files; bumped on an incompatible change.
 FORMAT_VERSION = 1
 
-# Unloaded outer radius and liner radius of the embedded 205/55 R16 (PHYSICS.md);
-# used only to fill derived quantities an external dataset does not carry.
-_R0_M = 0.3165
-_RB_M = 0.3035
-
-
 def _frame(obj: pd.DataFrame | Mapping[str, Iterable[float]], columns: Iterable[str], what: str, n: int) -> pd.DataFrame:
     frame = pd.DataFrame(obj).reset_index(drop=True)
     missing = [c for c in columns if c not in frame.columns]

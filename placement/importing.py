@@ -40,7 +40,14 @@ import numpy as np
 import pandas as pd
 
 from .errors import DataError, PlacementWarning
-from .names import CONDITION_COLUMNS, DERIVED_COLUMNS, FORCES, RATED_CONDITIONS
+from .names import (
+    CONDITION_COLUMNS,
+    DERIVED_COLUMNS,
+    FORCES,
+    NOMINAL_LINER_RADIUS_M,
+    NOMINAL_ROLLING_RADIUS_M,
+    RATED_CONDITIONS,
+)
 
 __all__ = [
     "CONDITIONS_TABLE_COLUMNS",
@@ -71,7 +78,6 @@ _PATCH_HALF_WINDOW_DEG = 10.0  # the patch spans about ±14° at rated load; a g
 _MIN_GRID_SPAN_DEG = 180.0
 _RADIAN_SPAN = 2 * np.pi + 1e-6
 _FAR_FROM_CONTACT_DEG = 135.0  # where A1 is the plain centripetal baseline Ω²R
-_NOMINAL_RADIUS_M = 0.3  # Ω ≈ V / 0.3 m and Ω²R with R = 0.3 m: a factor-3 check needs no more
 _MIN_CHECKED_CENTRIPETAL = 30.0  # m/s²: below it (walking pace) gravity and noise dominate A1
 _BASELINE_FACTOR = 3.0
 _MAX_STRAIN = 1.0
@@ -326,8 +332,9 @@ def _check_baseline(
     if "A1" not in responses:
         return
     far = np.abs(angle_deg) > _FAR_FROM_CONTACT_DEG
-    omega = np.asarray(speed_kmh, dtype=float) / 3.6 / _NOMINAL_RADIUS_M
-    expected = omega**2 * _NOMINAL_RADIUS_M
+    # The nominal geometry the features use; a factor-3 check needs no more than V / R_e.
+    omega = np.asarray(speed_kmh, dtype=float) / 3.6 / NOMINAL_ROLLING_RADIUS_M
+    expected = omega**2 * NOMINAL_LINER_RADIUS_M
     rows = expected >= _MIN_CHECKED_CENTRIPETAL
     if not far.any() or not rows.any():
         return
@@ -347,7 +354,7 @@ def _check_baseline(
         fix = "check that A* are in m/s² and speed_kmh in km/h"
     raise DataError(
         f"{path}: {positions[p]} A1 far from the contact (|angle| > {_FAR_FROM_CONTACT_DEG:g}°) is {r:.3g} × Ω²R (expected about 1, "
-        f"Ω from speed_kmh and R = 0.3 m); {fix}"
+        f"Ω from speed_kmh and the nominal rolling radius, R the nominal liner radius); {fix}"
     )
 
 
