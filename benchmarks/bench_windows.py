@@ -75,7 +75,10 @@ def main() -> None:
     signals = model.simulate(make_design("extended", n=args.n, seed=0), n_samples=512)
     runs = simulate_design(design(config.distributions(), n_nodes=config.sensitivity.n_nodes), model, n_samples=512)
     two_a_mm = 2e3 * signals.derived["contact_half_length_m"].to_numpy()
-    print(f"# extended design, {len(signals)} conditions, true 2a {two_a_mm.min():.0f}-{two_a_mm.max():.0f} mm; "
+    # What the oracle leaks: how closely the true contact length follows the load.
+    corr_fz = float(np.corrcoef(two_a_mm, signals.forces["Fz"].to_numpy(dtype=float))[0, 1])
+    print(f"# extended design, {len(signals)} conditions, true 2a {two_a_mm.min():.0f}-{two_a_mm.max():.0f} mm "
+          f"(correlation with Fz {corr_fz:.2f}); "
           f"studies/default.yaml inner loop, {args.repeats} holdout splits; setup {time.perf_counter() - t0:.1f} s\n")
 
     results: dict[str, dict[str, dict[str, float]]] = {}
