@@ -360,7 +360,6 @@ def run_study(
         "max_mre": config.search.max_mre,
         "threshold": config.sensitivity.threshold,
     }
-    timings["_t0"] = t_start
     t = time.perf_counter()
     data = ReportInput(
         config=config,
@@ -376,7 +375,7 @@ def run_study(
     tables = report_tables(data)
     # The robustness columns refit the front's and the baselines' sets (fallbacks, tire variants).
     tables.pareto, tables.baselines, facts["robustness"] = robustness.report_tables(config, evaluator, tables.pareto, tables.baselines, log=say)
-    reports = write_reports(data, out, tables=tables, timings=timings, debug=debug)
+    reports = write_reports(data, out, tables=tables, timings=timings, started=t_start, debug=debug)
     say(f"reports: {len(reports.files)} files in {out} ({time.perf_counter() - t:.1f} s)")
     return StudyResult(
         out_dir=out,

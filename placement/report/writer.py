@@ -144,7 +144,15 @@ def report_tables(data: ReportInput) -> Tables:
     return Tables(trials=trials, pareto=pareto, baselines=base)
 
 
-def write_reports(data: ReportInput, out: Path, *, tables: Tables | None = None, timings: dict[str, float], debug: bool = False) -> Reports:
+def write_reports(
+    data: ReportInput,
+    out: Path,
+    *,
+    tables: Tables | None = None,
+    timings: dict[str, float],
+    started: float | None = None,
+    debug: bool = False,
+) -> Reports:
     """Write every report file of a study into ``out``.
 
     Parameters
@@ -156,8 +164,10 @@ def write_reports(data: ReportInput, out: Path, *, tables: Tables | None = None,
         The tables to write (default :func:`report_tables` of ``data``; the
         pipeline adds the robustness columns first).
     timings : dict
-        Seconds per stage so far; ``reports`` and ``total`` are added (the
-        caller's ``total`` start is ``timings["_t0"]`` when given).
+        Seconds per stage so far; ``reports`` is added, and ``total`` when
+        ``started`` is given.
+    started : float, optional
+        ``time.perf_counter()`` at the start of the study, for ``total``.
     debug : bool
         Let figure errors propagate instead of noting them.
 
@@ -194,8 +204,8 @@ def write_reports(data: ReportInput, out: Path, *, tables: Tables | None = None,
         if config.report.figures:
             _figures(config, trials, pareto, base, data.smap, data.signals, tmp / "figures", notes, debug=debug, validation=data.validation)
         timings["reports"] = time.perf_counter() - t
-        if "_t0" in timings:
-            timings["total"] = time.perf_counter() - timings.pop("_t0")
+        if started is not None:
+            timings["total"] = time.perf_counter() - started
         text = summary_markdown(
             name=config.name,
             description=config.description,
