@@ -935,7 +935,12 @@ def main_full(argv: list[str] | None = None) -> int:
           f"{land.space.n_configurations():.3g} sets; evaluation table {land.table.path} ({len(rows)} sets)")
     print(f"reference point: cost {ref[0]:.0f} € (1.1 × the dearest set), MRE {FULL_REF_MRE_PCT:g} %; axes cost € × log10(validated MRE %)")
     print(f"best-known front: non-dominated union of every evaluated set on (cost, validated MRE): {len(best_front)} sets")
-    print("fronts are chosen on the search's own pool MRE; their hypervolume uses the same sets' validated MRE\n")
+    print("fronts are chosen on the search's own pool MRE; their hypervolume uses the same sets' validated MRE")
+    # The best-known front is picked on validated errors, which no search sees; the
+    # front picked on the pool score from every set any method evaluated is what a
+    # perfect search over these sets could report.
+    ceiling = run_metrics(list(rows), rows, len(rows), ref)["hv"] / hv_star * 100
+    print(f"ceiling: the front chosen on the pool MRE from all {len(rows)} evaluated sets reaches {ceiling:.2f} % of the best-known\n")
     head = (f"{'method':<11}{'runs':>5}{'evals':>14}{'wall s':>14}{'log-HV % of best':>22}"
             + "".join(f"{f'best ≤{c:g} €':>15}" for c in COST_CAPS) + f"{'front ≤50 €':>13}")
     print(head)
@@ -968,7 +973,8 @@ def main_full(argv: list[str] | None = None) -> int:
         n50 = [x["n_front_50"] for x in summary["local"]["ms"]]
         g = curves.get("greedy")
         beats = all(a >= b - 1e-9 for a, b in zip(curves["local"], g)) if g else None
-        print(f"\ngoal for local: mean log-HV >= 99 %: {'met' if hv.mean() >= 99 else 'NOT met'} ({hv.mean():.2f} %); "
+        print(f"\ngoal for local: mean log-HV >= 99 %: {'met' if hv.mean() >= 99 else 'NOT met'} ({hv.mean():.2f} %, "
+              f"{100 * hv.mean() / ceiling:.2f} % of the ceiling); "
               f">= greedy at every checkpoint: {'n/a' if beats is None else ('met' if beats else 'NOT met')}; "
               f">= 3 front sets at or under 50 € in every run: {'met' if min(n50) >= 3 else 'NOT met'} (min {min(n50):.0f})")
     for n in notes:

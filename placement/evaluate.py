@@ -88,6 +88,7 @@ from .data import Signals
 from .designs import splits as make_splits
 from .designs import validation_block
 from .errors import ConfigError, DataError, PlacementWarning
+from .fitting import FitPool
 from .names import CONDITION_COLUMNS, FORCES, POSITIONS, RESPONSES
 from .metrics import METRIC_NAMES
 from .paper import PAPER_FEATURE_KINDS, PAPER_MODELS, PAPER_TABLE5_MRE_PCT  # noqa: F401 - re-exported for callers of the inner loop
@@ -148,6 +149,12 @@ class EvaluatorSettings:
     feature_kinds : tuple of str, optional
         Keep only features whose short name (after ``position.response.``) is listed,
         e.g. :data:`PAPER_FEATURE_KINDS`; None (default) keeps every extracted one.
+    threads : int
+        Estimator fits run side by side (:class:`placement.fitting.FitPool`):
+        the fits of one set (every target and pool split, and the validation
+        refit) are independent, so on a 2-core machine two threads nearly halve
+        a new set's time; the numbers do not change.  Default 1; a study uses
+        its cores (``evaluation.threads: auto``).
     blas_threads : int or None
         BLAS/LAPACK threads while fitting (``threadpoolctl``); default 1, because the
         inner loop's matrices (~200 × 200) lose to threading overhead, most of all on
@@ -186,6 +193,7 @@ class EvaluatorSettings:
     noise: bool = True
     seed: int = 0
     feature_kinds: tuple[str, ...] | None = None
+    threads: int = 1
     blas_threads: int | None = 1
     validation_fraction: float = 0.0
     validation_seed: int | None = None
@@ -238,6 +246,8 @@ class EvaluatorSettings:
             raise ConfigError(f"evaluation.n_bootstrap: expected an integer >= 100, got {self.n_bootstrap!r}")
         if not (isinstance(self.confidence, (int, float)) and 0.5 <= float(self.confidence) < 1.0):
             raise ConfigError(f"evaluation.confidence: expected a level in [0.5, 1), e.g. 0.95, got {self.confidence!r}")
+        if isinstance(self.threads, bool) or not isinstance(self.threads, (int, np.integer)) or self.threads < 1:
+            raise ConfigError(f"evaluation.threads: expected an integer >= 1, got {self.threads!r}")
         if self.blas_threads is not None and (
             isinstance(self.blas_threads, bool) or not isinstance(self.blas_threads, (int, np.integer)) or self.blas_threads < 1
         ):
@@ -406,11 +416,15 @@ class Evaluator:
                 n, kind=s.split, test_fraction=s.test_fraction, n_repeats=s.n_repeats, n_folds=s.n_folds, seed=s.seed
             )
         ]
+        from .metrics import bootstrap_weights, predictive_weights
+
         self._boot = None
         if self._val.size:
-            from .metrics import bootstrap_weights
-
             self._boot = bootstrap_weights(self._val.size, s.n_bootstrap, np.random.SeedSequence([self._validation_seed(), 2]))
+        # The pool score's spread: where the error of a block the validation block's
+        # size should fall, predicted from the pool's own out-of-fold errors.
+        block = self._val.size or max(1, int(np.median([test.size for _, test in self._splits])))
+        self._pool_boot = predictive_weights(n, block, s.n_bootstrap, np.random.SeedSequence([self._validation_seed(), 3]))
         self._estimator = self._make_estimator(estimator)
         self._scores = self._make_scores(indices)
         self._geometry = self._make_geometry()
@@ -423,6 +437,9 @@ class Evaluator:
         self._fits: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[tuple[dict[str, float], np.ndarray], Counter]] = {}
         self._validated: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[tuple[dict[str, float], np.ndarray], Counter]] = {}
         self._pool_models: dict[tuple[str, tuple[tuple[str, int], ...]], BaseEstimator] = {}
+        self._fitter = FitPool(s.threads)
+        # Fits made ahead, side by side, for the set being evaluated: (fit key, split index or "pool").
+        self._prefitted: dict[tuple[Any, Any], tuple[BaseEstimator, list[warnings.WarningMessage]]] = {}
         self._blas: Any = None
         if s.blas_threads is not None:
             from threadpoolctl import ThreadpoolController
@@ -664,26 +681,48 @@ class Evaluator:
         return chosen, fallback
 
     # ------------------------------------------------------------------- fit
-    def _score(self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter) -> tuple[dict[str, float], np.ndarray]:
-        """Metrics of target ``j`` on its columns, averaged over the pool's splits, and the per-split MRE."""
-        from .metrics import force_metrics
+    def _score(
+        self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter, key: Any = None
+    ) -> tuple[dict[str, float], tuple[np.ndarray, np.ndarray]]:
+        """Metrics of target ``j`` on its columns, averaged over the pool's splits.
+
+        The split fits are taken from :meth:`_prefit` where it made them (``key``
+        is the fit's cache key), else fitted here.
+
+        Also returns the per-split MRE (%) and the out-of-fold relative error (%)
+        of every pool condition, averaged over the splits that test it (NaN where
+        none does or the force is too small to count), for the pool's interval.
+        """
+        from .metrics import force_metrics, relative_errors
 
         if columns.size == 0:
-            return {m: math.nan for m in METRIC_NAMES}, np.full(len(self._splits), math.nan)
+            return {m: math.nan for m in METRIC_NAMES}, (np.full(len(self._splits), math.nan), np.full(self._pool.size, math.nan))
         y = self._y[:, j]
         Xc = X[:, columns]
         rows = []
-        model = clone(self._estimator)  # fit() resets every fitted attribute, so one clone serves all splits
+        # Out-of-fold relative errors per condition (summed over the splits that test it).
+        oof_sum = np.zeros(y.size)
+        oof_n = np.zeros(y.size)
+        fits = [self._prefitted.pop((key, i), None) for i in range(len(self._splits))]
+        missing = [i for i, f in enumerate(fits) if f is None]
+        for i, f in zip(missing, self._fitter.fit_many(self._estimator, [(Xc[self._splits[i][0]], y[self._splits[i][0]]) for i in missing])):
+            fits[i] = f
         with warnings.catch_warnings(record=True) as record:
             warnings.simplefilter("always")
-            for train, test in self._splits:
-                model.fit(Xc[train], y[train])
+            for (model, fit_warnings), (train, test) in zip(fits, self._splits):
+                record.extend(fit_warnings)
                 pred = np.asarray(model.predict(Xc[test]), dtype=float).reshape(-1)
                 rows.append(force_metrics(y[test], pred, reference=y[train], threshold=self.settings.mre_threshold))
+                rel = relative_errors(y[test], pred, reference=y[train], threshold=self.settings.mre_threshold)[:, 0]
+                counted = ~np.isnan(rel)
+                np.add.at(oof_sum, test[counted], rel[counted])
+                np.add.at(oof_n, test[counted], 1.0)
         _count_warnings(record, counts)
         # A metric undefined on one split (NaN) makes the average undefined too.
         per_split = np.array([float(r["mre"]) for r in rows])
-        return {m: float(np.mean([float(r[m]) for r in rows])) for m in METRIC_NAMES}, per_split
+        with np.errstate(invalid="ignore"):
+            oof = np.where(oof_n > 0, oof_sum / np.maximum(oof_n, 1.0), np.nan)[self._pool]
+        return {m: float(np.mean([float(r[m]) for r in rows])) for m in METRIC_NAMES}, (per_split, oof)
 
     def _validate_target(
         self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter, tags: tuple[tuple[str, int], ...]
@@ -694,7 +733,7 @@ class Evaluator:
         where the force is too small to count), for the bootstrap.  A feature the
         validation curves do not show (NaN) takes its pool median, as an on-board
         estimator must do with a reading it cannot reduce; those cells are counted
-        in ``n_imputed``.  The pool fit is :meth:`_pool_model`'s (shared with
+        in ``n_imputed``.  The pool fit is :meth:`_pool_fit`'s (shared with
         :meth:`score_on`), keyed by the columns' ``tags``.
         """
         from .metrics import force_metrics, relative_errors
@@ -710,7 +749,8 @@ class Evaluator:
             Xv = np.where(missing, np.median(Xc[pool], axis=0)[None, :], Xv)
         with warnings.catch_warnings(record=True) as record:
             warnings.simplefilter("always")
-            model = self._pool_model(self.settings.targets[j], j, list(tags), Xc)
+            model, fit_warnings = self._pool_fit(self.settings.targets[j], j, list(tags), Xc)
+            record.extend(fit_warnings)
             pred = np.asarray(model.predict(Xv), dtype=float).reshape(-1)
             metrics = force_metrics(y[val], pred, reference=y[pool], threshold=self.settings.mre_threshold)
             rel = relative_errors(y[val], pred, reference=y[pool], threshold=self.settings.mre_threshold)[:, 0]
@@ -760,12 +800,17 @@ class Evaluator:
         t2 = time.perf_counter()
         metrics: dict[str, float] = {}
         with self._blas_limit():
-            per_split = self._fit_targets(X, tags, chosen, metrics, counts)
-            if self._val.size:
-                self._validate_targets(X, tags, chosen, metrics, counts)
+            try:
+                self._prefit(X, tags, chosen)
+                per_split, oof = self._fit_targets(X, tags, chosen, metrics, counts)
+                if self._val.size:
+                    self._validate_targets(X, tags, chosen, metrics, counts)
+            finally:
+                self._prefitted.clear()
         metrics["mre"] = float(np.mean([metrics[f"mre_{t}"] for t in self.settings.targets]))
         # Spread of the pool score over the splits: the search's own uncertainty.
         metrics["mre_pool_sd"] = float(np.std(per_split.mean(axis=0), ddof=1)) if per_split.shape[1] > 1 else math.nan
+        self._pool_interval(oof, metrics)
         metrics["n_dropped_features"] = float((wanted & ~usable).sum())
         t3 = time.perf_counter()
         result = EvaluationResult(
@@ -801,7 +846,7 @@ class Evaluator:
             raise DataError(
                 f"Evaluator.with_signals: expected {len(self.signals)} conditions with the same channels, got {len(signals)}"
             )
-        return Evaluator(signals, self.catalog, dataclasses.replace(self.settings, selection="none"), estimator=self._estimator)
+        return Evaluator(signals, self.catalog, dataclasses.replace(self.settings, selection="none", threads=1), estimator=self._estimator)
 
     def score_on(self, sensor_set: SensorSet, source: "Evaluator") -> dict[str, float]:
         """The set's estimator, fitted on this pool, scored on ``source``'s validation block.
@@ -844,25 +889,56 @@ class Evaluator:
                 missing = ~np.isfinite(Xv)
                 if missing.any():
                     Xv = np.where(missing, np.median(Xc[pool], axis=0)[None, :], Xv)
-                model = self._pool_model(t, j, [(n, counts[tuple(n.split(".", 2)[:2])]) for n in names], Xc)
+                model, fit_warnings = self._pool_fit(t, j, [(n, counts[tuple(n.split(".", 2)[:2])]) for n in names], Xc)
+                _count_warnings(fit_warnings, Counter())
                 pred = np.asarray(model.predict(Xv), dtype=float).reshape(-1)
                 metrics = force_metrics(y_val[:, j], pred, reference=self._y[pool, j], threshold=self.settings.mre_threshold)
                 out[f"mre_{t}"] = float(metrics["mre"])
         out["mre"] = float(np.mean([out[f"mre_{t}"] for t in self.settings.targets]))
         return out
 
-    def _pool_model(self, target: str, j: int, tags: list[tuple[str, int]], Xc: np.ndarray) -> BaseEstimator:
-        """Target ``j``'s estimator fitted on the whole pool on the columns of ``Xc``.
+    def _pool_fit(
+        self, target: str, j: int, tags: list[tuple[str, int]], Xc: np.ndarray
+    ) -> tuple[BaseEstimator, list[warnings.WarningMessage]]:
+        """Target ``j``'s estimator fitted on the whole pool on the columns of ``Xc``, and its fit's warnings.
 
-        Cached by the columns' (feature name, sensor count) tags, like the fits.
+        Cached by the columns' (feature name, sensor count) tags, like the fits (a
+        cached model has no new warnings); made ahead by :meth:`_prefit` when it can.
         """
         key = (target, tuple(tags))
         model = self._pool_models.get(key)
-        if model is None:
-            model = clone(self._estimator)
-            model.fit(Xc[self._pool], self._y[self._pool, j])
-            self._pool_models[key] = model
-        return model
+        if model is not None:
+            return model, []
+        fitted = self._prefitted.pop((key, "pool"), None)
+        if fitted is None:
+            fitted = self._fitter.fit_many(self._estimator, [(Xc[self._pool], self._y[self._pool, j])])[0]
+        self._pool_models[key] = fitted[0]
+        return fitted
+
+    def _prefit(self, X: np.ndarray, tags: list[tuple[str, int]], chosen: dict[str, np.ndarray]) -> None:
+        """Every fit the set needs and the caches lack, side by side (with ``threads`` > 1).
+
+        The results wait in ``_prefitted`` for :meth:`_score` and :meth:`_pool_fit`,
+        which would otherwise fit them one after another.
+        """
+        if self._fitter.threads == 1:
+            return
+        jobs, slots = [], []
+        for j, t in enumerate(self.settings.targets):
+            cols = chosen[t]
+            if cols.size == 0:
+                continue
+            key = (t, tuple(tags[i] for i in cols))
+            Xc, y = X[:, cols], self._y[:, j]
+            if key not in self._fits:
+                for i, (train, _) in enumerate(self._splits):
+                    jobs.append((Xc[train], y[train]))
+                    slots.append((key, i))
+            if self._val.size and key not in self._validated and key not in self._pool_models:
+                jobs.append((Xc[self._pool], y[self._pool]))
+                slots.append((key, "pool"))
+        if len(jobs) > 1:
+            self._prefitted.update(zip(slots, self._fitter.fit_many(self._estimator, jobs)))
 
     def _blas_limit(self) -> Any:
         """Context limiting BLAS to ``settings.blas_threads`` (a no-op with None)."""
@@ -894,19 +970,52 @@ class Evaluator:
     ) -> np.ndarray:
         """Per target, the (cached) fit scores into ``metrics``; warnings into ``counts``.
 
-        Returns the per-split MRE, shape (n_targets, n_splits).
+        Returns the per-split MRE, shape (n_targets, n_splits), and the pool's
+        out-of-fold relative errors, shape (n_pool, n_targets).
         """
-        per_split = []
+        per_split, oof = [], []
         for j, t in enumerate(self.settings.targets):
             # Sets that differ only in channels no target uses share the fit.
             fit_key = (t, tuple(tags[i] for i in chosen[t]))
-            (scores, split_mre), fit_counts = self._memo(self._fits, fit_key, lambda c: self._score(X, chosen[t], j, c))
+            (scores, (split_mre, rel)), fit_counts = self._memo(self._fits, fit_key, lambda c: self._score(X, chosen[t], j, c, fit_key))
             counts.update(fit_counts)
             for m, v in scores.items():
                 metrics[f"{m}_{t}"] = v
             metrics[f"n_features_{t}"] = float(chosen[t].size)
             per_split.append(split_mre)
-        return np.array(per_split)
+            oof.append(rel)
+        return np.array(per_split), np.column_stack(oof)
+
+    def _pool_interval(self, oof: np.ndarray, metrics: dict[str, float]) -> None:
+        """``mre_pool_lo``/``_hi`` (%): where the set's validated error is predicted to fall.
+
+        Two sources of spread, added in quadrature (they are independent):
+
+        * *which conditions a block holds*: a predictive bootstrap of the pool's
+          out-of-fold errors for a block the size of the validation block
+          (:func:`~placement.metrics.predictive_weights`), asymmetric as relative
+          errors are;
+        * *which conditions the network was trained on*: the fold-to-fold spread
+          of the pool score, ``z · mre_pool_sd`` with ``z`` the normal quantile of
+          ``settings.confidence`` (1.96 at 95 %).
+
+        Either alone is too narrow for a validated error: the bootstrap holds
+        every fold's network fixed, and five fold means estimate a skewed spread
+        poorly; the validation refit also trains on a quarter more conditions
+        than a fold.  ``benchmarks/bench_validation.py`` measures how often the
+        front's validated errors fall inside.  A single split (no fold spread)
+        gives the bootstrap part alone; the lower bound is never below 0.
+        """
+        from scipy.stats import norm
+
+        from .metrics import bootstrap_mre
+
+        boot = bootstrap_mre(oof, self._pool_boot, level=self.settings.confidence)
+        score = metrics["mre"]
+        z = float(norm.ppf(0.5 + 0.5 * self.settings.confidence))
+        fold = z * metrics["mre_pool_sd"] if math.isfinite(metrics["mre_pool_sd"]) else 0.0
+        metrics["mre_pool_lo"] = max(0.0, score - math.hypot(score - boot.mean_lo, fold))
+        metrics["mre_pool_hi"] = score + math.hypot(boot.mean_hi - score, fold)
 
     def _validate_targets(
         self,

@@ -69,6 +69,7 @@ __all__ = [
     "relative_errors",
     "bootstrap_mre",
     "bootstrap_weights",
+    "predictive_weights",
     "BootstrapMRE",
 ]
 
@@ -504,6 +505,32 @@ def bootstrap_weights(n: int, n_boot: int, seed: int | np.random.SeedSequence) -
         raise ConfigError(f"bootstrap: need at least one condition and one resample, got n={n}, n_boot={n_boot}")
     rng = np.random.default_rng(seed)
     return rng.multinomial(n, np.full(n, 1.0 / n), size=n_boot).astype(np.float64)
+
+
+def predictive_weights(n: int, n_block: int, n_boot: int, seed: int | np.random.SeedSequence) -> NDArray[np.float64]:
+    """Resample counts for the error of a *new* block of ``n_block`` conditions, from ``n`` seen ones.
+
+    Two stages: a bootstrap resample of the ``n`` conditions (the uncertainty of
+    the error distribution they stand for), then ``n_block`` draws from that
+    resample (the luck of which conditions a block of that size holds).  The
+    spread of a statistic under these weights is that of the same statistic on
+    an unseen block: the variance is about ``σ²/n + σ²/n_block``, against
+    ``σ²/n`` for :func:`bootstrap_weights`, and the tails are those of the
+    observed errors rather than a normal's.
+
+    Returns
+    -------
+    ndarray, shape (n_boot, n)
+        Row ``b`` counts how often each seen condition is drawn into predicted
+        block ``b`` (each row sums to ``n_block``).
+    """
+    if n < 1 or n_block < 1 or n_boot < 1:
+        raise ConfigError(f"bootstrap: need at least one condition and one resample, got n={n}, n_block={n_block}, n_boot={n_boot}")
+    rng = np.random.default_rng(seed)
+    first = rng.integers(0, n, size=(n_boot, n))
+    drawn = np.take_along_axis(first, rng.integers(0, n, size=(n_boot, n_block)), axis=1)
+    flat = (np.arange(n_boot)[:, None] * n + drawn).ravel()
+    return np.bincount(flat, minlength=n_boot * n).reshape(n_boot, n).astype(np.float64)
 
 
 def bootstrap_mre(

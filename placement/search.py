@@ -117,7 +117,7 @@ ATTR_ENQUEUED = "enqueued_as"
 #: otherwise mark sampler repeats of a baseline as that baseline).
 _TRIAL_OWN_ATTRS: frozenset[str] = frozenset({ATTR_DUPLICATE, ATTR_ENQUEUED})
 #: Top-level user attributes copied from the evaluation for optuna-dashboard.
-VALIDATION_ATTRS = ("mre_pool_sd", "mre_validation", "mre_validation_lo", "mre_validation_hi")
+VALIDATION_ATTRS = ("mre_pool_lo", "mre_pool_hi", "mre_pool_sd", "mre_validation", "mre_validation_lo", "mre_validation_hi")
 #: Robustness attributes copied likewise (placement.robustness).
 ROBUSTNESS_ATTRS = ("update_hz", "mre_one_lost", "mre_one_lost_pool")
 

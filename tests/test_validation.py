@@ -12,7 +12,7 @@ from placement.data import Signals
 from placement.designs import make_design, validation_block
 from placement.errors import ConfigError
 from placement.evaluate import Evaluator, EvaluatorSettings
-from placement.metrics import bootstrap_mre, bootstrap_weights, relative_errors
+from placement.metrics import bootstrap_mre, bootstrap_weights, predictive_weights, relative_errors
 from placement.sensors import SensorSet
 from placement.tire import TireModel
 
@@ -87,6 +87,21 @@ def test_validated_metrics_and_interval_are_consistent(signals):
         assert 0 < lo <= mid <= hi, key
     assert r["mre_validation"] == pytest.approx(0.5 * (r["mre_validation_Fx"] + r["mre_validation_Fy"]))
     assert np.isfinite(r["mre_pool_sd"]) and r["mre_pool_sd"] > 0
+    assert 0 <= r["mre_pool_lo"] < r["mre"] < r["mre_pool_hi"]
+    # the interval holds the fold spread at least (added in quadrature to the bootstrap part)
+    assert r["mre_pool_hi"] - r["mre"] >= 1.959 * r["mre_pool_sd"]
+
+
+def test_pool_interval_reads_the_pool_alone(signals):
+    """Like the pool score, its interval does not move when the validation forces do."""
+    ev = Evaluator(signals, settings=_settings())
+    forces = signals.forces.copy()
+    forces.iloc[ev.validation] = signals.forces.iloc[ev.validation].to_numpy() * 1.5
+    other = Evaluator(_with_forces(signals, forces), settings=_settings())
+    for s in SETS:
+        a, b = ev.evaluate(s).metrics, other.evaluate(s).metrics
+        assert (a["mre_pool_lo"], a["mre_pool_hi"]) == (b["mre_pool_lo"], b["mre_pool_hi"]), s.key
+        assert a["mre_validation"] != b["mre_validation"]
 
 
 def test_no_validation_block_reports_no_validated_error(signals):
@@ -142,6 +157,36 @@ def test_bootstrap_interval_covers_a_known_error_at_the_stated_rate():
     assert 0.90 <= rate <= 0.98, rate
     # and the interval is informative, not the whole axis
     assert np.median(widths) < 0.5 * truth
+
+
+def test_predictive_weights_draw_blocks_of_the_asked_size():
+    w = predictive_weights(30, 12, 500, 4)
+    assert w.shape == (500, 30)
+    assert np.all(w.sum(axis=1) == 12) and np.all(w >= 0)
+    assert np.array_equal(w, predictive_weights(30, 12, 500, 4))  # seeded
+
+
+def test_predictive_interval_covers_a_new_block_at_the_stated_rate():
+    """A block of 50 new conditions, predicted from 200 seen ones of the same errors.
+
+    |e| with e ~ N(0, s), heavy enough to be skewed.  The predictive interval must
+    hold the new block's MRE in 90–98 % of 400 simulated studies; the plain
+    bootstrap of the seen conditions' mean (what the interval would be without
+    the block's own luck) holds it far less often, so the test can fail.
+    """
+    rng = np.random.default_rng(7)
+    s, n, n_block, reps = 0.05, 200, 50, 400
+    predictive = predictive_weights(n, n_block, 1000, 1)
+    plain = bootstrap_weights(n, 1000, 1)
+    hits = {"predictive": 0, "plain": 0}
+    for _ in range(reps):
+        seen = 100 * np.abs(rng.standard_t(4, n) * s)[:, None]
+        block = float(np.mean(100 * np.abs(rng.standard_t(4, n_block) * s)))
+        for name, w in (("predictive", predictive), ("plain", plain)):
+            b = bootstrap_mre(seen, w)
+            hits[name] += b.mean_lo <= block <= b.mean_hi
+    assert 0.90 <= hits["predictive"] / reps <= 0.98, hits
+    assert hits["plain"] / reps < 0.85, hits
 
 
 def test_bootstrap_mean_interval_uses_common_resamples():

@@ -16,7 +16,10 @@ Validated errors
     interval over validation conditions) and ``mre_validation_<F>`` (+ ``_lo`` /
     ``_hi``), all in per cent: each set refit on the whole search pool and scored
     once on conditions the search never saw.  ``mre`` is then the *pool score*
-    (the search's own objective) and ``mre_pool_sd`` its spread over folds.
+    (the search's own objective), ``mre_pool_lo`` / ``_hi`` the range its
+    validated error is predicted in (a predictive bootstrap of the pool's
+    out-of-fold errors for a block of the validation block's size) and
+    ``mre_pool_sd`` the spread of its fold means.
 
 Column order (:func:`order_columns`)
     identifiers, cost, validated errors, pool score, per-force metrics, the set's
@@ -130,7 +133,7 @@ def order_columns(frame: pd.DataFrame, *, targets: Sequence[str] | None = None) 
 
     Order: identifiers (``rank, short_name, name, number, state``), ``cost``,
     validated errors (``mre_validation`` and its interval, then per force),
-    the pool score (``mre``, ``mre_pool_sd``), per-force metrics in
+    the pool score (``mre``, ``mre_pool_lo``/``_hi``, ``mre_pool_sd``), per-force metrics in
     :data:`METRIC_ORDER`, the set (``description … config_key``), baseline
     verdicts and references, diagnostics (fallbacks, warnings, timings,
     ``reason`` …, any column not named here), and the long ``features_<F>`` lists last.
@@ -154,7 +157,7 @@ def order_columns(frame: pd.DataFrame, *, targets: Sequence[str] | None = None) 
     for f in targets:
         validated += [f"{VALIDATION}_{f}", f"{VALIDATION}_{f}_lo", f"{VALIDATION}_{f}_hi"]
     metrics = [f"{m}_{f}" for m in METRIC_ORDER for f in targets]
-    first = [*_ID_COLUMNS, "cost", *validated, *_ROBUSTNESS_COLUMNS, "mre", "mre_pool_sd", *metrics, *_SET_COLUMNS]
+    first = [*_ID_COLUMNS, "cost", *validated, *_ROBUSTNESS_COLUMNS, "mre", "mre_pool_lo", "mre_pool_hi", "mre_pool_sd", *metrics, *_SET_COLUMNS]
     head = [c for c in first if c in cols]
     verdicts = [c for c in cols if c not in head and c.startswith(_VERDICT_PREFIXES)]
     features = [c for c in cols if c.startswith("features_")]
@@ -222,7 +225,8 @@ def trial_row(attrs: Mapping[str, Any], *, targets: Sequence[str]) -> dict[str, 
     for m in METRIC_ORDER:
         for f in targets:
             row[f"{m}_{f}"] = _f(metrics.get(f"{m}_{f}"))
-    row["mre_pool_sd"] = _f(metrics.get("mre_pool_sd"))
+    for name in ("mre_pool_lo", "mre_pool_hi", "mre_pool_sd"):
+        row[name] = _f(metrics.get(name))
     # Filled for every trial when the search computes them (placement.robustness), else NaN.
     for name in ("update_hz", "mre_one_lost", "mre_one_lost_mean", "mre_one_lost_pool"):
         row[name] = _f(metrics.get(name))

@@ -1,0 +1,109 @@
+"""Independent estimator fits of the inner loop, run side by side on a machine's cores.
+
+A new sensor set costs one fit per target and pool split, plus the validation
+refit (18 fits for three forces and a 5-fold pool).  The fits do not depend on
+each other and spend most of their time in LAPACK (the kernel's symmetric
+eigendecomposition), which releases the GIL, so a few threads of one process run
+them in parallel without copying the data or changing a number: each fit is the
+same deterministic computation whichever thread runs it, and results come back
+in the order the jobs were given.
+
+Warnings raised inside a fit are kept with the fit that raised them, so the
+inner loop can count them against the cached result they belong to.  Python's
+warning filters are process-wide, so :meth:`FitPool.fit_many` installs one
+recording hook for the duration of a batch and routes each warning to the
+calling job through a thread-local list.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, Sequence
+
+import numpy as np
+from sklearn.base import BaseEstimator, clone
+
+__all__ = ["FitPool", "available_cores"]
+
+_SINK = threading.local()
+
+
+def available_cores() -> int:
+    """CPU cores this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def _fit_job(job: tuple[BaseEstimator, np.ndarray, np.ndarray]) -> tuple[BaseEstimator, list[warnings.WarningMessage]]:
+    template, X, y = job
+    record: list[warnings.WarningMessage] = []
+    _SINK.record = record
+    try:
+        model = clone(template).fit(X, y)
+    finally:
+        _SINK.record = None
+    return model, record
+
+
+class FitPool:
+    """Fits estimators in up to ``threads`` threads of this process.
+
+    Parameters
+    ----------
+    threads : int
+        Fits run at once; 1 runs them in the calling thread.
+
+    Notes
+    -----
+    The thread pool is created on first use and belongs to the process that
+    created it: a search worker forked from a parent that already used it starts
+    its own (threads do not survive a fork), and pickling (spawned workers)
+    drops it.
+    """
+
+    def __init__(self, threads: int = 1) -> None:
+        self.threads = max(1, int(threads))
+        self._executor: ThreadPoolExecutor | None = None
+        self._pid = 0
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"threads": self.threads, "_executor": None, "_pid": 0}
+
+    def _pool(self) -> ThreadPoolExecutor | None:
+        if self.threads == 1:
+            return None
+        if self._executor is None or self._pid != os.getpid():
+            self._executor = ThreadPoolExecutor(max_workers=self.threads, thread_name_prefix="placement-fit")
+            self._pid = os.getpid()
+        return self._executor
+
+    def fit_many(
+        self, template: BaseEstimator, jobs: Sequence[tuple[np.ndarray, np.ndarray]]
+    ) -> list[tuple[BaseEstimator, list[warnings.WarningMessage]]]:
+        """A fitted clone of ``template`` per ``(X, y)`` job, with the warnings its fit raised.
+
+        Returns
+        -------
+        list of (estimator, list of warnings.WarningMessage)
+            In the order of ``jobs``.
+        """
+        work = [(template, X, y) for X, y in jobs]
+        stray: list[warnings.WarningMessage] = []
+
+        def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
+            sink = getattr(_SINK, "record", None)
+            (sink if sink is not None else stray).append(warnings.WarningMessage(message, category, filename, lineno, file, line))
+
+        pool = self._pool() if len(work) > 1 else None
+        with warnings.catch_warnings():
+            warnings.simplefilter("always")
+            warnings.showwarning = show
+            out = list(pool.map(_fit_job, work)) if pool is not None else [_fit_job(j) for j in work]
+        for w in stray:  # raised outside any fit (another thread of the process): passed on
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        return out
