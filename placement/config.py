@@ -8,9 +8,13 @@ space, and the dataset file if one is named — and turned into a frozen
 Every problem is reported as a :class:`~placement.errors.ConfigError` with a
 single line ``<key.path>: <problem>, got <value>; <fix>``; an unknown key gets
 the closest valid name (``search: unknown key 'trails'; did you mean
-'n_trials'?``).  Every key, its type, default and meaning is documented in
-``docs/study-file.md``; the models below are the source of truth and the tests
-check that the two agree.
+'n_trials'?``).  The pydantic models check every key on its own, and the line
+is pydantic's own error put into words (:func:`_describe_error`); what needs
+other keys or other modules (baselines against the sensor space, the
+estimator's and the design's options, the dataset) is checked after them
+(:func:`_check_semantics`).  Every key, its type, default and meaning is
+documented in ``docs/study-file.md``; the models below are the source of truth
+and the tests check that the two agree.
 
 Only ``name`` is needed in practice: every other key has a default a new user
 would not know to pick (the paper's sensitivity inputs, the extended training
@@ -22,13 +26,24 @@ from __future__ import annotations
 import difflib
 import re
 import reprlib
+import types
 import typing
 from pathlib import Path
-from typing import Annotated, Any, Literal, Mapping, Union
+from typing import Annotated, Any, Callable, Literal, Mapping, Sequence, Union
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    RootModel,
+    Tag,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from .errors import ConfigError, DataError
 from .outputs import check_out_path
@@ -127,8 +142,47 @@ def _closest(word: Any, options: typing.Iterable[str]) -> str:
 
 class _Model(BaseModel):
     # strict: YAML gives native types, so "3" for an integer or `yes` for a count is a
-    # mistake worth a message, not something to coerce silently.
+    # mistake worth a message, not something to coerce silently.  extra="forbid": an
+    # unknown key is pydantic's `extra_forbidden`, which _describe_error names with the
+    # closest valid key.
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+#: The schema's tagged unions, by the error type pydantic raises when a value's tag is
+#: missing or unknown: the key the tag is read from (None when the value's shape is the
+#: tag) and an example of a valid value for the message (see :func:`_describe_error`).
+_TAGGED: dict[str, tuple[str | None, str]] = {}
+
+
+def _tagged(error: str, choices: Mapping[str, Any], tag: str | Callable[[Any], str | None], problem: str, example: str) -> Any:
+    """A union pydantic validates as the one of ``choices`` (tag → type) a value's tag names.
+
+    Parameters
+    ----------
+    error : str
+        pydantic's error type when no choice is named; a key of :data:`_TAGGED`.
+    choices : mapping
+        Tag → type.  pydantic puts the tag into an error's location
+        (``inputs.slip_ratio.uniform.low``); :func:`_locate` drops it again.
+    tag : str or callable
+        The key holding the tag (``distribution``), or a function of the value
+        giving it (the value's shape); it also gets model instances, when pydantic
+        serialises.
+    problem, example : str
+        The message's problem (no braces: pydantic formats it) and a valid value.
+    """
+    if isinstance(tag, str):
+        key = tag
+
+        def tag_of(value: Any) -> str | None:
+            found = value.get(key) if isinstance(value, Mapping) else getattr(value, key, None)
+            return found if isinstance(found, str) else None  # a list is no tag (and unhashable)
+
+    else:
+        key, tag_of = None, tag
+    _TAGGED[error] = (key, example)
+    union = Union[tuple(Annotated[t, Tag(name)] for name, t in choices.items())]
+    return Annotated[union, Discriminator(tag_of, custom_error_type=error, custom_error_message=problem)]
 
 
 # ----------------------------------------------------------------------------- data
@@ -185,8 +239,10 @@ class LogNormalInput(_Model):
     sd: float = Field(gt=0)
 
 
-InputSpec = Annotated[Union[UniformInput, NormalInput, LogNormalInput], Field(discriminator="distribution")]
 _INPUT_CLASSES: dict[str, type[_Model]] = {"uniform": UniformInput, "normal": NormalInput, "lognormal": LogNormalInput}
+InputSpec = _tagged(
+    "input_distribution", _INPUT_CLASSES, "distribution", f"must be one of {', '.join(_INPUT_CLASSES)}", "{distribution: uniform, low: 0, high: 0.1}"
+)
 
 
 def _paper_inputs() -> dict[str, Any]:
@@ -271,6 +327,12 @@ class SensorOverride(_Model):
         return {k: v for k, v in self.model_dump().items() if v is not None}
 
 
+def _known_position(position: str) -> str:
+    if position not in POSITIONS:
+        raise ValueError(f"unknown position {_preview(position)}; {_closest(position, POSITIONS)}")
+    return position
+
+
 class SpaceConfig(_Model):
     """The sensor space the search explores."""
 
@@ -283,8 +345,7 @@ class SpaceConfig(_Model):
     @classmethod
     def _known_positions(cls, value: list[str]) -> list[str]:
         for p in value:
-            if p not in POSITIONS:
-                raise ValueError(f"unknown position {_preview(p)}; {_closest(p, POSITIONS)}")
+            _known_position(p)
         if len(set(value)) != len(value):
             raise ValueError(f"lists a position twice, got {_preview(value)}; list each once")
         return [p for p in POSITIONS if p in value]
@@ -330,8 +391,8 @@ class SpaceConfig(_Model):
     def _counts(cls, value: int | dict[str, int]) -> int | dict[str, int]:
         items = value.items() if isinstance(value, dict) else [("", value)]
         for p, n in items:
-            if p and p not in POSITIONS:
-                raise ValueError(f"unknown position {_preview(p)}; {_closest(p, POSITIONS)}")
+            if p:
+                _known_position(p)
             if not 0 <= n <= 8:
                 raise ValueError(f"{p + ' ' if p else ''}must be in 0..8, got {n}; it counts sensors around the circumference at one position")
         return value
@@ -440,8 +501,14 @@ class NormalTolerance(_Model):
     sd: float = Field(ge=0.0, le=0.1)
 
 
-ToleranceSpec = Annotated[Union[UniformTolerance, NormalTolerance], Field(discriminator="distribution")]
 _TOLERANCE_CLASSES: dict[str, type[_Model]] = {"uniform": UniformTolerance, "normal": NormalTolerance}
+ToleranceSpec = _tagged(
+    "tolerance_distribution",
+    _TOLERANCE_CLASSES,
+    "distribution",
+    f"must be one of {', '.join(_TOLERANCE_CLASSES)}",
+    "{distribution: uniform, low: -0.05, high: 0.05}",
+)
 
 
 def _default_spread() -> dict[str, Any]:
@@ -619,7 +686,7 @@ class StudyConfig(_Model):
         try:
             new = type(self).model_validate(raw)
         except ValidationError as exc:
-            err = exc.errors()[0]
+            err = _first_error(exc)
             line = _describe_error(err)
             flag = flags.get(tuple(str(p) for p in err["loc"][:2])) or flags.get(tuple(str(p) for p in err["loc"][:1]))
             if flag is not None:
@@ -724,53 +791,6 @@ def _baseline_set(spec: Any, catalog: SensorCatalog, path: str) -> SensorSet:
     return SensorSet(tuple(placements))
 
 
-def _walk_unknown(raw: Any, model: Any, path: str) -> None:
-    """Reject unknown keys anywhere with the closest valid name, before pydantic runs.
-
-    pydantic reports ``extra_forbidden`` without the valid names, so the walk
-    follows the schema itself: models, ``dict[str, Model]`` and the tagged input
-    distributions.
-    """
-    origin = typing.get_origin(model)
-    if origin is Annotated:
-        model = typing.get_args(model)[0]
-        origin = typing.get_origin(model)
-    if origin is Union or origin is getattr(__import__("types"), "UnionType", None):
-        args = [a for a in typing.get_args(model) if a is not type(None)]
-        # Tagged unions (input distributions, tire tolerances): the tag picks the model to walk.
-        for classes, example in (
-            (_INPUT_CLASSES, "{distribution: uniform, low: 0, high: 0.1}"),
-            (_TOLERANCE_CLASSES, "{distribution: uniform, low: -0.05, high: 0.05}"),
-        ):
-            if isinstance(raw, Mapping) and all(a in classes.values() for a in args):
-                kind = raw.get("distribution")
-                if kind not in classes:
-                    got = f"got {_preview(kind)}" if "distribution" in raw else "got none"
-                    raise ConfigError(f"{path}.distribution: must be one of {', '.join(classes)}, {got}; e.g. {example}")
-                _walk_unknown(raw, classes[kind], path)
-                return
-        for a in args:
-            if isinstance(a, type) and issubclass(a, BaseModel) and isinstance(raw, Mapping):
-                _walk_unknown(raw, a, path)
-        return
-    if origin is dict and isinstance(raw, Mapping):
-        value_type = typing.get_args(model)[1]
-        for key, value in raw.items():
-            _walk_unknown(value, value_type, f"{path}.{_key(key)}" if path else _key(key))
-        return
-    if isinstance(model, type) and issubclass(model, BaseModel) and isinstance(raw, Mapping):
-        fields = model.model_fields
-        if model.model_config.get("extra") != "allow":
-            for key in raw:
-                if key not in fields:
-                    where = path or "study file"
-                    raise ConfigError(f"{where}: unknown key {_preview(key)}; {_closest(key, fields)}")
-        hints = typing.get_type_hints(model, include_extras=True)
-        for key, value in raw.items():
-            if key in fields:
-                _walk_unknown(value, hints[key], f"{path}.{key}" if path else str(key))
-
-
 _TYPE_WORDS = {
     "int": "an integer",
     "float": "a number",
@@ -782,18 +802,113 @@ _TYPE_WORDS = {
 }
 
 
+def _union_head(choice: Any) -> str:
+    """How pydantic names ``choice`` as a branch of a plain union: its head (``dict`` for ``dict[str,int]``)."""
+    if isinstance(choice, type) and issubclass(choice, BaseModel):
+        return choice.__name__
+    origin = typing.get_origin(choice) or choice
+    return str(getattr(origin, "__name__", origin)).lower()
+
+
+def _unwrap(node: Any) -> tuple[Any, dict[str, Any] | None]:
+    """``node`` without ``Annotated``, ``None`` options and a root model's wrapper; for a
+    union, None and its choices by the name pydantic gives each in a location."""
+    while True:
+        if isinstance(node, type) and issubclass(node, RootModel):
+            node = typing.get_type_hints(node, include_extras=True)["root"]
+            continue
+        origin = typing.get_origin(node)
+        if origin is Annotated:
+            inner, *meta = typing.get_args(node)
+            if any(isinstance(m, Discriminator) for m in meta):  # a tagged union: each choice carries its tag
+                return None, {typing.get_args(c)[1].tag: typing.get_args(c)[0] for c in typing.get_args(inner)}
+            node = inner
+            continue
+        if origin is Union or origin is types.UnionType:
+            choices = [a for a in typing.get_args(node) if a is not type(None)]
+            if len(choices) == 1:  # X | None: pydantic validates X without a branch name
+                node = choices[0]
+                continue
+            return None, {_union_head(a): a for a in choices}
+        return node, None
+
+
+def _locate(loc: Sequence[Any]) -> tuple[list[str], Any]:
+    """The key path a user wrote for pydantic's error location ``loc``, and the schema type there.
+
+    The location also holds parts the user never wrote: the tag of a tagged union
+    (``uniform`` in ``sensitivity.inputs.slip_ratio.uniform.low``), the branch of a
+    plain union (``int`` in ``space.max_count.int``) and ``[key]`` after a mapping key
+    that failed.  Following the schema drops exactly those, where a pattern would also
+    drop a user's key that happens to read ``int`` or ``uniform``.  The type is None
+    below a key the schema does not describe.
+    """
+    node: Any = StudyConfig
+    path: list[str] = []
+    for part in loc:
+        node, choices = _unwrap(node)
+        if choices is not None:  # this part names the branch
+            node = choices.get(str(part).split("[")[0])
+            continue
+        if part == "[key]":
+            continue
+        path.append(_key(part))
+        origin = typing.get_origin(node)
+        if isinstance(node, type) and issubclass(node, BaseModel):
+            node = typing.get_type_hints(node, include_extras=True).get(part) if part in node.model_fields else None
+        elif origin is dict:
+            node = typing.get_args(node)[1]
+        elif origin is list:
+            node = typing.get_args(node)[0]
+        else:
+            node = None
+    return path, _unwrap(node)[0]
+
+
+def _unknown_key(err: Mapping[str, Any]) -> str | None:
+    """``path: unknown key 'x'; did you mean 'y'?`` for an unknown key of a model, else None.
+
+    pydantic reports the key (``extra_forbidden``, or ``invalid_key`` for one that is
+    no string) but not the valid names; they are the fields of the model the error's
+    location leads to.
+    """
+    if err["type"] not in ("extra_forbidden", "invalid_key"):
+        return None
+    path, model = _locate(err["loc"][:-1])
+    if not (isinstance(model, type) and issubclass(model, BaseModel)):
+        return None
+    key = err["loc"][-1] if err["type"] == "extra_forbidden" else err.get("input")
+    return f"{'.'.join(path) or 'study file'}: unknown key {_preview(key)}; {_closest(key, model.model_fields)}"
+
+
+def _first_error(exc: ValidationError) -> Mapping[str, Any]:
+    """The error to tell the user about: an unknown key if there is one, else pydantic's first.
+
+    pydantic lists errors in the order of the fields, and a misspelt key usually
+    causes the others (``hi`` for ``high`` also leaves ``high`` missing).
+    """
+    errors = exc.errors()
+    return next((e for e in errors if _unknown_key(e) is not None), errors[0])
+
+
 def _describe_error(err: Mapping[str, Any]) -> str:
-    """One line for pydantic's first error: ``path: problem, got value; fix``."""
-    loc = [_key(p) for p in err["loc"] if not str(p).startswith(("function-", "union", "tagged-union"))]
-    # Unions report each branch ("int", "dict[str,int]"); drop the branch tags.
-    loc = [p for p in loc if not re.match(r"^(int|float|str|bool|dict\[.*\]|list\[.*\]|none)$", p)]
-    # A tagged union puts the tag ("normal") into the location; the user never wrote it.
-    loc = [p for i, p in enumerate(loc) if not (p in _INPUT_CLASSES and i >= 2 and loc[i - 2] == "inputs")]
+    """One line for a pydantic error: ``path: problem, got value; fix``."""
+    unknown = _unknown_key(err)
+    if unknown is not None:
+        return unknown
+    loc, _ = _locate(err["loc"])
     path = ".".join(loc) or "study file"
     kind = err["type"]
     value = err.get("input")
     ctx = err.get("ctx") or {}
     got = f"got {_preview(value)}"
+    if kind in _TAGGED:  # no tag, or an unknown one (see _tagged)
+        key, example = _TAGGED[kind]
+        if key is not None:
+            if not isinstance(value, Mapping):
+                return f"{path}: must be a mapping (key: value), {got}; e.g. {example}"
+            path, got = f"{path}.{key}", f"got {_preview(value[key])}" if key in value else "got none"
+        return f"{path}: {err['msg']}, {got}; e.g. {example}"
     if kind == "value_error":
         message = str(ctx.get("error", err["msg"]))
         return f"{path}: {message}"
@@ -1086,7 +1201,6 @@ def parse_config(raw: Any, *, base_dir: str | Path | None = None, check_data: bo
         raise ConfigError(f"study file: must be a mapping of keys (name: ..., search: ...), got {type(raw).__name__}")
     raw = dict(raw)
     _check_sizes(raw)
-    _walk_unknown(raw, StudyConfig, "")
     for section in ("data", "sensitivity"):
         block = raw.get(section)
         if base_dir is not None and isinstance(block, Mapping) and isinstance(block.get("path"), str):
@@ -1095,7 +1209,7 @@ def parse_config(raw: Any, *, base_dir: str | Path | None = None, check_data: bo
     try:
         config = StudyConfig.model_validate(raw)
     except ValidationError as exc:
-        raise ConfigError(_describe_error(exc.errors()[0])) from None
+        raise ConfigError(_describe_error(_first_error(exc))) from None
     if config.report.out:  # empty: the default results/<name>
         check_out_path(config.report.out, "report.out")
     if check_data:

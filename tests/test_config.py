@@ -12,7 +12,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from placement.config import AXIS_SUBSETS, StudyConfig, load_config, parse_config
+from placement.config import AXIS_SUBSETS, SearchConfig, StudyConfig, load_config, parse_config
 from placement.errors import ConfigError
 from placement.paper import PAPER_BASELINES
 from placement.names import POSITIONS
@@ -303,3 +303,59 @@ def test_bad_baseline_keys_and_groups_are_named(spec, message) -> None:
     raw = {"name": "replay", "space": {"max_count": 2}, "data": {"design": {"name": "paper", "n": 20}}, "baselines": {"k": spec}}
     with pytest.raises(ConfigError, match=message):
         parse_config(raw)
+
+
+# ------------------------------------------------------------------ unknown keys
+
+@pytest.mark.parametrize(
+    ("raw", "message"),
+    [
+        ({"sensor": {}}, "study file: unknown key 'sensor'; did you mean 'sensors'?"),
+        ({"search": {"trails": 3}}, "search: unknown key 'trails'; did you mean 'n_trials'?"),
+        ({"search": {"zzzz": 3}}, "search: unknown key 'zzzz'; valid: " + ", ".join(SearchConfig.model_fields)),
+        ({"search": {1: 3}}, "search: unknown key 1; valid: " + ", ".join(SearchConfig.model_fields)),
+        (
+            {"sensitivity": {"inputs": {"slip_ratio": {"distribution": "lognormal", "mean": 0.05, "sdev": 0.01}}}},
+            "sensitivity.inputs.slip_ratio: unknown key 'sdev'; did you mean 'sd'?",
+        ),
+        (
+            {"robustness": {"spread": {"outer_radius_m": {"distribution": "uniform", "low": -0.01, "hgh": 0.0}}}},
+            "robustness.spread.outer_radius_m: unknown key 'hgh'; did you mean 'high'?",
+        ),
+        ({"robustness": {"spread": {"pressure_MPa": {"distribution": "normal", "sd": 0.01, "mean": 0}}}}, "robustness.spread.pressure_MPa: unknown key 'mean'; valid: distribution, sd"),
+        # pydantic lists errors by field; the unknown key is still the one reported
+        ({"seed": -1, "targets": "Fx", "search": {"trails": 3}}, "search: unknown key 'trails'; did you mean 'n_trials'?"),
+        (
+            {"sensitivity": {"inputs": {"slip_ratio": {"distribution": "uniform", "low": 0, "hi": 1}}}},  # `high` is missing too
+            "sensitivity.inputs.slip_ratio: unknown key 'hi'; did you mean 'high'?",
+        ),
+    ],
+)
+def test_unknown_keys_at_any_depth_name_the_closest_key(raw: dict, message: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_config({"name": "x", **raw}, check_data=False)
+    assert str(info.value) == message
+
+
+@pytest.mark.parametrize(
+    ("raw", "message"),
+    [
+        (
+            {"sensitivity": {"inputs": {"slip_ratio": {"distribution": ["uniform"]}}}},
+            "sensitivity.inputs.slip_ratio.distribution: must be one of uniform, normal, lognormal, got ['uniform']; "
+            "e.g. {distribution: uniform, low: 0, high: 0.1}",
+        ),
+        ({"sensitivity": {"inputs": {"slip_ratio": 0.1}}}, "sensitivity.inputs.slip_ratio: must be a mapping (key: value), got 0.1; e.g. {distribution: uniform, low: 0, high: 0.1}"),
+        (
+            {"robustness": {"spread": {"outer_radius_m": {"low": -0.01, "high": 0}}}},
+            "robustness.spread.outer_radius_m.distribution: must be one of uniform, normal, got none; e.g. {distribution: uniform, low: -0.05, high: 0.05}",
+        ),
+        # the tag a union puts into pydantic's location is not a key the user wrote
+        ({"robustness": {"spread": {"outer_radius_m": {"distribution": "uniform", "low": -0.7, "high": 0}}}}, "robustness.spread.outer_radius_m.low: must be >= -0.5, got -0.7"),
+        ({"search": {"objectives": 5}}, "search.objectives: must be one of 'combined' or 'per_force', got 5"),
+    ],
+)
+def test_tagged_unions_name_the_tag_and_the_path_the_user_wrote(raw: dict, message: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_config({"name": "x", **raw}, check_data=False)
+    assert str(info.value) == message
