@@ -34,10 +34,12 @@ from typing import Annotated, Any, Callable, Literal, Mapping, Sequence, Union
 import numpy as np
 import yaml
 from pydantic import (
+    AfterValidator,
     BaseModel,
     ConfigDict,
     Discriminator,
     Field,
+    PrivateAttr,
     RootModel,
     Tag,
     ValidationError,
@@ -65,6 +67,8 @@ __all__ = [
     "UniformInput",
     "NormalInput",
     "LogNormalInput",
+    "BaselineSpec",
+    "BaselineGroup",
     "AXIS_SUBSETS",
     "load_config",
     "parse_config",
@@ -567,6 +571,167 @@ class ReportConfig(_Model):
     signals: bool = True
 
 
+# ------------------------------------------------------------------------ baselines
+
+
+# A study's `sensors:` overrides change costs, noise and rates, never which type measures
+# a response (name and symbol are not editable), so the default catalog reads every
+# study's baselines.
+_CATALOG = default_catalog()
+_KEY_PART = re.compile(r"^([a-z_]+):([A-Za-z_]+):([123]+)x([1-9][0-9]*)$")
+
+
+def _baseline_from_key(key: str) -> SensorSet:
+    """A ``config_key`` as trials.csv writes it (``crown:displacement:2x1|sidewall_r:accelerometer:13x1``) → SensorSet.
+
+    The type may also be given by its symbol (``crown:U:2x1``).  Any set the search
+    can reach can be replayed this way, whatever counts its types have at one
+    position.
+
+    Raises
+    ------
+    ValueError
+        The problem and its fix, without the key path (pydantic adds it).
+    """
+    names = {n: n for n in _CATALOG.names()} | {_CATALOG[n].symbol: n for n in _CATALOG.names()}
+    placements = []
+    for part in key.split("|"):
+        m = _KEY_PART.match(part.strip())
+        if m is None:
+            raise ValueError(
+                f"{_preview(part)} is not a placement key position:type:AXESxCOUNT; copy a config_key from trials.csv, "
+                "e.g. crown:displacement:2x1|sidewall_r:accelerometer:13x1"
+            )
+        position, kind, axes, count = m.groups()
+        _known_position(position)
+        if kind not in names:
+            raise ValueError(f"unknown sensor type {_preview(kind)}; {_closest(kind, list(names))}")
+        if len(set(axes)) != len(axes):
+            raise ValueError(f"{_preview(part)} lists an axis twice; list each once")
+        placements.append(Placement(position, names[kind], tuple(int(a) for a in sorted(axes)), int(count)))
+    keys = [(p.position, p.sensor) for p in placements]
+    if len(set(keys)) != len(keys):
+        raise ValueError(f"{_preview(key)} names one sensor type twice at one position; give it once with all its axes")
+    return SensorSet(tuple(placements))
+
+
+class BaselineGroup(_Model):
+    """Sensors of one type at one position: the responses each reads, and how many sit around the circumference."""
+
+    responses: list[str]
+    count: int = Field(1, ge=1)
+
+
+def _entry_form(entry: Any) -> str | None:
+    """Which form a position's entry takes: ``[A1, A3]``, ``{responses: ..., count: ...}`` or a list of those."""
+    if isinstance(entry, (Mapping, BaselineGroup)):
+        return "group"
+    if isinstance(entry, list):
+        return "groups" if entry and all(isinstance(g, (Mapping, BaselineGroup)) for g in entry) else "responses"
+    return None
+
+
+def _entry_sensors(entry: list[str] | BaselineGroup | list[BaselineGroup]) -> list[tuple[str, tuple[int, ...], int]]:
+    """(type, axes, count) of each sensor a validated position entry names.
+
+    Responses of one type in one group are one sensor reading those axes.
+
+    Raises
+    ------
+    ValueError
+        An empty or unknown response, one listed twice, or two groups of one type.
+    """
+    if isinstance(entry, BaselineGroup):
+        groups = [(entry.responses, entry.count)]
+    elif entry and isinstance(entry[0], BaselineGroup):
+        groups = [(g.responses, g.count) for g in entry]
+    else:
+        groups = [(entry, 1)]
+    sensors: list[tuple[str, tuple[int, ...], int]] = []
+    seen_types: set[str] = set()
+    for responses, count in groups:
+        if not responses:
+            raise ValueError(f"must be a non-empty list of responses, got {_preview(responses)}; e.g. [A1, A3]")
+        by_type: dict[str, list[int]] = {}
+        for r in responses:
+            if r not in RESPONSES:
+                raise ValueError(f"unknown response {_preview(r)}; {_closest(r, RESPONSES)}")
+            by_type.setdefault(_CATALOG.type_of_response(r).name, []).append(int(r[-1]))
+        for t, axes in by_type.items():
+            if len(set(axes)) != len(axes):
+                raise ValueError(f"lists a response twice, got {_preview(responses)}; list each once")
+            if t in seen_types:
+                raise ValueError(f"two groups of {t}; give one sensor type once per position")
+            seen_types.add(t)
+            sensors.append((t, tuple(axes), count))
+    return sensors
+
+
+def _checked_entry(entry: Any) -> Any:
+    _entry_sensors(entry)
+    return entry  # kept as written, so that a dump validates to the same set
+
+
+_PositionEntry = Annotated[
+    _tagged(
+        "baseline_position",
+        {"responses": list[str], "group": BaselineGroup, "groups": list[BaselineGroup]},
+        _entry_form,
+        "must be a list of responses, a group or a list of groups",
+        "[A1, A3] or {responses: [A1, A3], count: 2}",
+    ),
+    AfterValidator(_checked_entry),
+]
+_BaselineForm = _tagged(
+    "baseline",
+    {"key": str, "positions": dict[Annotated[str, AfterValidator(_known_position)], _PositionEntry]},
+    lambda spec: "key" if isinstance(spec, str) else "positions" if isinstance(spec, Mapping) else None,
+    "must map positions to responses or be a config_key from trials.csv",
+    "{sidewall_r: [A1, A3]}",
+)
+
+
+class BaselineSpec(RootModel):
+    """One entry of ``baselines``: a sensor set as the study file writes it.
+
+    Either a ``config_key`` string as trials.csv has it
+    (``sidewall_l:displacement:3x1|sidewall_l:strain_gauge:12x2``, a type by name
+    or symbol), or a map position → ``[responses]``, a :class:`BaselineGroup`
+    (``{responses: [A1, A2], count: 2}``) or a list of groups, one per sensor type,
+    so that types at one position may have different counts.
+
+    The value is kept as written, so that a dump validates again to the same set;
+    :attr:`sensor_set` is the set it names, parsed once when validated.  Whether the
+    set lies inside ``space`` is checked with the other keys (:func:`_check_semantics`).
+    """
+
+    model_config = ConfigDict(frozen=True, strict=True)
+
+    root: _BaselineForm
+    _sensor_set: SensorSet = PrivateAttr()
+
+    @model_validator(mode="after")
+    def _parse(self) -> "BaselineSpec":
+        if isinstance(self.root, str):
+            self._sensor_set = _baseline_from_key(self.root)
+        elif not self.root:
+            raise ValueError("must map positions to responses, got {}; e.g. {sidewall_r: [A1, A3]}")
+        else:
+            entries = self.root.items()
+            self._sensor_set = SensorSet(tuple(Placement(p, t, axes, n) for p, entry in entries for t, axes, n in _entry_sensors(entry)))
+        return self
+
+    @property
+    def sensor_set(self) -> SensorSet:
+        """The sensor set this baseline names."""
+        return self._sensor_set
+
+
+def _paper_baselines() -> dict[str, BaselineSpec]:
+    # Validated like a study file's own: pydantic does not validate defaults.
+    return {name: BaselineSpec.model_validate({p: list(r) for p, r in spec.items()}) for name, spec in PAPER_BASELINES.items()}
+
+
 # ---------------------------------------------------------------------------- study
 
 
@@ -585,7 +750,7 @@ class StudyConfig(_Model):
     evaluation: EvaluationConfig = EvaluationConfig()
     features: FeaturesConfig = FeaturesConfig()
     search: SearchConfig = SearchConfig()
-    baselines: dict[str, Union[str, dict[str, Any]]] = Field(default_factory=lambda: {k: {p: list(r) for p, r in v.items()} for k, v in PAPER_BASELINES.items()})
+    baselines: dict[str, BaselineSpec] = Field(default_factory=_paper_baselines)
     report: ReportConfig = ReportConfig()
     robustness: RobustnessConfig = RobustnessConfig()
 
@@ -637,8 +802,8 @@ class StudyConfig(_Model):
         return default_catalog().with_overrides({t: o.changes() for t, o in self.sensors.items() if o.changes()})
 
     def baseline_sets(self) -> dict[str, SensorSet]:
-        """The named baselines as sensor sets (validated when the file was loaded)."""
-        return {name: _baseline_set(spec, self.catalog(), f"baselines.{_key(name)}") for name, spec in self.baselines.items()}
+        """The named baselines as sensor sets (parsed when the file was validated)."""
+        return {name: spec.sensor_set for name, spec in self.baselines.items()}
 
     def distributions(self) -> dict[str, Any]:
         """The sensitivity inputs as ``placement.sensitivity`` distributions."""
@@ -702,93 +867,6 @@ class StudyConfig(_Model):
 
 
 # ----------------------------------------------------------------------- validation
-
-
-_KEY_PART = re.compile(r"^([a-z_]+):([A-Za-z_]+):([123]+)x([1-9][0-9]*)$")
-
-
-def _baseline_from_key(key: str, catalog: SensorCatalog, path: str) -> SensorSet:
-    """A ``config_key`` as trials.csv writes it (``crown:displacement:2x1|sidewall_r:accelerometer:13x1``) → SensorSet.
-
-    The type may also be given by its symbol (``crown:U:2x1``).
-
-    Any set the search can reach can be replayed this way, whatever counts its
-    types have at one position.
-    """
-    placements = []
-    for part in key.split("|"):
-        m = _KEY_PART.match(part.strip())
-        if m is None:
-            raise ConfigError(
-                f"{path}: {_preview(part)} is not a placement key position:type:AXESxCOUNT; copy a config_key from trials.csv, "
-                "e.g. crown:displacement:2x1|sidewall_r:accelerometer:13x1"
-            )
-        position, kind, axes, count = m.groups()
-        if position not in POSITIONS:
-            raise ConfigError(f"{path}: unknown position {_preview(position)}; {_closest(position, POSITIONS)}")
-        names = {n: n for n in catalog.names()} | {catalog[n].symbol: n for n in catalog.names()}
-        if kind not in names:
-            raise ConfigError(f"{path}: unknown sensor type {_preview(kind)}; {_closest(kind, list(names))}")
-        sensor = names[kind]
-        if len(set(axes)) != len(axes):
-            raise ConfigError(f"{path}: {_preview(part)} lists an axis twice; list each once")
-        placements.append(Placement(position, sensor, tuple(int(a) for a in sorted(axes)), int(count)))
-    keys = [(p.position, p.sensor) for p in placements]
-    if len(set(keys)) != len(keys):
-        raise ConfigError(f"{path}: {_preview(key)} names one sensor type twice at one position; give it once with all its axes")
-    return SensorSet(tuple(placements))
-
-
-def _baseline_group(entry: Any, where: str) -> tuple[list[str], int]:
-    """One ``[responses]`` or ``{responses: [...], count: n}`` group of a position."""
-    count: Any = 1
-    responses: Any = entry
-    if isinstance(entry, Mapping):
-        unknown = [k for k in entry if k not in ("responses", "count")]
-        if unknown:
-            raise ConfigError(f"{where}: unknown key {_preview(unknown[0])}; {_closest(unknown[0], ['responses', 'count'])}")
-        responses, count = entry.get("responses"), entry.get("count", 1)
-    if not isinstance(responses, list) or not responses or not all(isinstance(r, str) for r in responses):
-        raise ConfigError(f"{where}: must be a non-empty list of responses, got {_preview(responses)}; e.g. [A1, A3]")
-    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        raise ConfigError(f"{where}.count: must be an integer >= 1, got {_preview(count)}")
-    return responses, count
-
-
-def _baseline_set(spec: Any, catalog: SensorCatalog, path: str) -> SensorSet:
-    """A baseline → SensorSet.
-
-    Forms: a ``config_key`` string; ``{position: [responses]}``; ``{position:
-    {responses: [...], count: n}}``; or ``{position: [{responses: [...], count: n},
-    ...]}``, one group per sensor type, so that types at one position may have
-    different counts.
-    """
-    if isinstance(spec, str):
-        return _baseline_from_key(spec, catalog, path)
-    if not isinstance(spec, Mapping) or not spec:
-        raise ConfigError(f"{path}: must map positions to responses, got {_preview(spec)}; e.g. {{sidewall_r: [A1, A3]}}")
-    placements = []
-    for position, entry in spec.items():
-        where = f"{path}.{_key(position)}"
-        if position not in POSITIONS:
-            raise ConfigError(f"{where}: unknown position {_preview(position)}; {_closest(position, POSITIONS)}")
-        groups = entry if isinstance(entry, list) and entry and all(isinstance(g, Mapping) for g in entry) else [entry]
-        seen_types: set[str] = set()
-        for g in groups:
-            responses, count = _baseline_group(g, where)
-            by_type: dict[str, list[int]] = {}
-            for r in responses:
-                if r not in RESPONSES:
-                    raise ConfigError(f"{where}: unknown response {_preview(r)}; {_closest(r, RESPONSES)}")
-                by_type.setdefault(catalog.type_of_response(r).name, []).append(int(r[-1]))
-            for t, axes in by_type.items():
-                if len(set(axes)) != len(axes):
-                    raise ConfigError(f"{where}: lists a response twice, got {_preview(responses)}; list each once")
-                if t in seen_types:
-                    raise ConfigError(f"{where}: two groups of {t}; give one sensor type once per position")
-                seen_types.add(t)
-                placements.append(Placement(position, t, tuple(axes), count))
-    return SensorSet(tuple(placements))
 
 
 _TYPE_WORDS = {
@@ -970,10 +1048,10 @@ def _check_semantics(config: StudyConfig) -> None:
             raise ConfigError("search.sampler: 'gp' needs PyTorch, which is not installed; pip install torch, or use nsga2/tpe/random") from None
     if config.search.population_size is not None and config.search.sampler != "nsga2":
         raise ConfigError(f"search.population_size: only used by the nsga2 sampler, got sampler {config.search.sampler!r}; remove it")
+    # Baselines against the space here, not in the models: the space is another key.
     for name, spec in config.baselines.items():
         where = f"baselines.{_key(name)}"
-        sensor_set = _baseline_set(spec, catalog, where)
-        for p in sensor_set:
+        for p in spec.sensor_set:
             if p.position not in space.positions:
                 raise ConfigError(f"{where}.{p.position}: position is not in space.positions; add it there or change the baseline")
             if p.sensor not in space.types:

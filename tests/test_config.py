@@ -244,18 +244,21 @@ def _documented_keys() -> set[str]:
 def _schema_keys(model: type, prefix: str = "") -> set[str]:
     import typing
 
-    from pydantic import BaseModel
+    from pydantic import BaseModel, RootModel
+
+    def has_keys(t: object) -> bool:  # a root model (a baseline) is one value, not a mapping of keys
+        return isinstance(t, type) and issubclass(t, BaseModel) and not issubclass(t, RootModel)
 
     keys: set[str] = set()
     for name, field in model.model_fields.items():
         path = f"{prefix}{name}"
         keys.add(path)
         ann = field.annotation
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
+        if has_keys(ann):
             keys |= _schema_keys(ann, f"{path}.")
         elif typing.get_origin(ann) is dict:
             value = typing.get_args(ann)[1]
-            if isinstance(value, type) and issubclass(value, BaseModel):
+            if has_keys(value):
                 keys |= _schema_keys(value, f"{path}.<type>.")
     return keys
 
@@ -305,7 +308,10 @@ def test_bad_baseline_keys_and_groups_are_named(spec, message) -> None:
         parse_config(raw)
 
 
-# ------------------------------------------------------------------ unknown keys
+# --------------------------------------------------- unknown keys and baselines
+
+_SPACE_FOR_FORMS = {"space": {"max_count": 2}, "data": {"design": {"name": "paper", "n": 20}}}
+
 
 @pytest.mark.parametrize(
     ("raw", "message"),
@@ -323,6 +329,11 @@ def test_bad_baseline_keys_and_groups_are_named(spec, message) -> None:
             "robustness.spread.outer_radius_m: unknown key 'hgh'; did you mean 'high'?",
         ),
         ({"robustness": {"spread": {"pressure_MPa": {"distribution": "normal", "sd": 0.01, "mean": 0}}}}, "robustness.spread.pressure_MPa: unknown key 'mean'; valid: distribution, sd"),
+        ({"baselines": {"m": {"crown": {"responses": ["A1"], "cont": 2}}}}, "baselines.m.crown: unknown key 'cont'; did you mean 'count'?"),
+        (
+            {"baselines": {"m": {"crown": [{"responses": ["A1"]}, {"responsess": ["U1"], "count": 2}]}}},
+            "baselines.m.crown.1: unknown key 'responsess'; did you mean 'responses'?",
+        ),
         # pydantic lists errors by field; the unknown key is still the one reported
         ({"seed": -1, "targets": "Fx", "search": {"trails": 3}}, "search: unknown key 'trails'; did you mean 'n_trials'?"),
         (
@@ -353,9 +364,78 @@ def test_unknown_keys_at_any_depth_name_the_closest_key(raw: dict, message: str)
         # the tag a union puts into pydantic's location is not a key the user wrote
         ({"robustness": {"spread": {"outer_radius_m": {"distribution": "uniform", "low": -0.7, "high": 0}}}}, "robustness.spread.outer_radius_m.low: must be >= -0.5, got -0.7"),
         ({"search": {"objectives": 5}}, "search.objectives: must be one of 'combined' or 'per_force', got 5"),
+        # ...while a user's key that reads like one stays in the path
+        ({"baselines": {"none": 5}}, "baselines.none: must map positions to responses or be a config_key from trials.csv, got 5; e.g. {sidewall_r: [A1, A3]}"),
     ],
 )
 def test_tagged_unions_name_the_tag_and_the_path_the_user_wrote(raw: dict, message: str) -> None:
     with pytest.raises(ConfigError) as info:
         parse_config({"name": "x", **raw}, check_data=False)
     assert str(info.value) == message
+
+
+BASELINE_FORMS = {
+    "key": ("crown:U:2x1|sidewall_r:accelerometer:13x1", "crown:displacement:2x1|sidewall_r:accelerometer:13x1"),
+    "responses": ({"sidewall_r": ["A3", "A1"], "crown": ["U2"]}, "crown:displacement:2x1|sidewall_r:accelerometer:13x1"),
+    "two types in one list": ({"crown": ["A1", "U2", "A3"]}, "crown:accelerometer:13x1|crown:displacement:2x1"),
+    "group": ({"crown": {"responses": ["A1", "A2"], "count": 2}}, "crown:accelerometer:12x2"),
+    "group without count": ({"crown": {"responses": ["LE3"]}}, "crown:strain_gauge:3x1"),
+    "groups": ({"sidewall_l": [{"responses": ["LE1", "LE2"], "count": 2}, {"responses": ["U3"]}]}, "sidewall_l:displacement:3x1|sidewall_l:strain_gauge:12x2"),
+}
+
+
+@pytest.mark.parametrize("form", list(BASELINE_FORMS))
+def test_each_baseline_form_gives_its_sensor_set(form: str) -> None:
+    from placement.config import BaselineSpec
+
+    spec, key = BASELINE_FORMS[form]
+    config = parse_config({"name": "x", **_SPACE_FOR_FORMS, "baselines": {"b": spec}})
+    assert config.baseline_sets()["b"].key == key
+    assert BaselineSpec.model_validate(spec).sensor_set.key == key
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        (3, "baselines.b: must map positions to responses or be a config_key from trials.csv, got 3; e.g. {sidewall_r: [A1, A3]}"),
+        ({}, "baselines.b: must map positions to responses, got {}; e.g. {sidewall_r: [A1, A3]}"),
+        ({"crwn": ["A1"]}, "baselines.b.crwn: unknown position 'crwn'; did you mean 'crown'?"),
+        ({"crown": ["A9"]}, "baselines.b.crown: unknown response 'A9'; did you mean 'A3'?"),
+        ({"crown": {"responses": ["U7"]}}, "baselines.b.crown: unknown response 'U7'; did you mean 'U3'?"),
+        ({"crown": [{"responses": ["A1"]}, {"responses": ["LE4"]}]}, "baselines.b.crown: unknown response 'LE4'; did you mean 'LE3'?"),
+        ({"crown": []}, "baselines.b.crown: must be a non-empty list of responses, got []; e.g. [A1, A3]"),
+        ({"crown": {"responses": [], "count": 2}}, "baselines.b.crown: must be a non-empty list of responses, got []; e.g. [A1, A3]"),
+        ({"crown": ["A1", "A1"]}, "baselines.b.crown: lists a response twice, got ['A1', 'A1']; list each once"),
+        ({"crown": [{"responses": ["A1"]}, {"responses": ["A2"]}]}, "baselines.b.crown: two groups of accelerometer; give one sensor type once per position"),
+        ({"crown": "A1"}, "baselines.b.crown: must be a list of responses, a group or a list of groups, got 'A1'; e.g. [A1, A3] or {responses: [A1, A3], count: 2}"),
+        ({"crown": ["A1", 3]}, "baselines.b.crown.1: must be a string, got 3"),
+        ({"crown": {"responses": ["A1"], "count": 0}}, "baselines.b.crown.count: must be >= 1, got 0"),
+        ({"crown": {"responses": ["A1"], "count": True}}, "baselines.b.crown.count: must be an integer, got True"),
+        ({"crown": [{"responses": ["A1"]}, {"responses": ["U1"], "count": 0}]}, "baselines.b.crown.1.count: must be >= 1, got 0"),
+        ({"crown": {"count": 2}}, "baselines.b.crown.responses: required key is missing; add it to the study file"),
+        ("crwn:A:1x1", "baselines.b: unknown position 'crwn'; did you mean 'crown'?"),
+        ("crown:A:11x1", "baselines.b: 'crown:A:11x1' lists an axis twice; list each once"),
+        # inside the schema but outside this study's space: checked with the other keys
+        ({"rim_l": {"responses": ["A1"], "count": 3}}, "baselines.b.rim_l.count: 3 exceeds space.max_count 2 there; raise max_count"),
+    ],
+)
+def test_an_invalid_baseline_is_one_line_naming_the_position(spec: object, message: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_config({"name": "x", **_SPACE_FOR_FORMS, "baselines": {"b": spec}})
+    assert str(info.value) == message
+
+
+def test_every_baseline_form_survives_overrides_and_the_written_study_file(tmp_path: Path) -> None:
+    import pickle
+
+    raw = {"name": "forms", **_SPACE_FOR_FORMS, "baselines": {form: spec for form, (spec, _) in BASELINE_FORMS.items()}}
+    config = parse_config(raw)
+    expected = {form: key for form, (_, key) in BASELINE_FORMS.items()}
+    new = config.with_overrides(n_trials=3, seed=5)
+    assert {k: s.key for k, s in new.baseline_sets().items()} == expected
+    assert new.baselines == config.baselines  # each kept in the form it was written in
+    # the report's study.yaml is this dump (placement.report.writer); it must read back
+    written = write(tmp_path, config.model_dump(mode="json"))
+    again = load_config(written)
+    assert again == config and {k: s.key for k, s in again.baseline_sets().items()} == expected
+    assert pickle.loads(pickle.dumps(config)).baseline_sets() == config.baseline_sets()
