@@ -140,8 +140,20 @@ def _map_geometry(runs: Any) -> Any:
     return dataclasses.replace(runs, derived=derived)
 
 
-def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | None) -> Any:
-    """The inner loop for this study (``placement.evaluate.Evaluator``)."""
+def evaluation_threads(config: StudyConfig, workers: int = 1) -> int:
+    """Threads of one evaluator: ``evaluation.threads``, or with ``auto`` the cores per worker process."""
+    from .fitting import available_cores
+
+    threads = config.evaluation.threads
+    return max(1, available_cores() // max(1, workers)) if threads == "auto" else int(threads)
+
+
+def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | None, *, workers: int = 1) -> Any:
+    """The inner loop for this study (``placement.evaluate.Evaluator``).
+
+    ``workers`` is the number of search processes that will share the machine
+    (``--workers``), for ``evaluation.threads: auto``.
+    """
     from .evaluate import Evaluator, EvaluatorSettings
     from .seeds import study_seeds
 
@@ -166,6 +178,7 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
         validation_seed=seeds["validation"],
         n_bootstrap=e.n_bootstrap,
         confidence=e.confidence,
+        threads=evaluation_threads(config, workers),
         windows=config.features.windows,
     )
     return Evaluator(signals, config.catalog(), settings, indices=indices)
@@ -280,7 +293,7 @@ def run_study(
     # 3. evaluator and objective -----------------------------------------------------
     catalog = config.catalog()
     baselines = config.baseline_sets()
-    evaluator = build_evaluator(config, signals, indices)
+    evaluator = build_evaluator(config, signals, indices, workers=options.workers)
     objective = search.Objective(
         evaluator,
         space,

@@ -89,3 +89,18 @@ def test_threads_setting_is_checked():
 
     with pytest.raises(ConfigError, match="evaluation.threads"):
         EvaluatorSettings(threads=0)
+
+
+def test_study_threads_share_the_cores_among_workers():
+    from placement.config import parse_config
+    from placement.pipeline import evaluation_threads
+
+    auto = parse_config({"name": "t"}, check_data=False)
+    assert evaluation_threads(auto, workers=1) == available_cores()
+    assert evaluation_threads(auto, workers=available_cores() + 1) == 1
+    fixed = parse_config({"name": "t", "evaluation": {"threads": 3}}, check_data=False)
+    assert evaluation_threads(fixed, workers=4) == 3
+    from placement.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="evaluation.threads"):
+        parse_config({"name": "t", "evaluation": {"threads": 0}}, check_data=False)
