@@ -369,7 +369,8 @@ def _source_lines(facts: Mapping[str, Any], validated: bool) -> list[str]:
             f"{_count(val.get('n_validation'))} validation conditions were split once; the search never saw the validation "
             f"block. Each front set and baseline was refit on the whole pool and scored once on the validation block; "
             f"[lo–hi] is a 95 % bootstrap interval over validation conditions ({_count(val.get('n_bootstrap'))} resamples). "
-            f"The search's own score (*pool score*: {val.get('scheme', 'repeated splits inside the pool')}) is shown for comparison only."
+            f"The search's own score (*pool score*: {val.get('scheme', 'repeated splits inside the pool')}) is shown for comparison only, "
+            "with the range it predicts for the validated error (from the pool alone)."
         )
     elif validated:
         how = (
@@ -402,7 +403,11 @@ def _front_table(front: pd.DataFrame, targets: Sequence[str], error: str) -> str
         table["validated MRE [95 %]"] = [_pct_ci(r.get(VALIDATION), r.get(f"{VALIDATION}_lo"), r.get(f"{VALIDATION}_hi")) for _, r in front.iterrows()]
         for t in targets:
             table[f"{t} validated"] = [_pct(r.get(f"{VALIDATION}_{t}")) for _, r in front.iterrows()]
-        table["pool score"] = [_pct(v) for v in front["mre"]]
+        if "mre_pool_lo" in front.columns:
+            # The range the search's own score predicts for the validated error (mre_pool_lo/_hi).
+            table["pool score [predicted]"] = [_pct_ci(r.get("mre"), r.get("mre_pool_lo"), r.get("mre_pool_hi")) for _, r in front.iterrows()]
+        else:
+            table["pool score"] = [_pct(v) for v in front["mre"]]
     else:
         table["MRE (pool score)"] = [_pct(v) for v in front["mre"]]
         for t in targets:
