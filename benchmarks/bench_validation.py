@@ -125,6 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         row = {k: float(np.mean([r[k] for r in runs])) for k in ("diff_mean", "rel_sd", "spearman", "search_s")}
         row |= {k: sum(r[k] * r["front"] for r in runs) / n for k in ("inside", "within")}
         row |= {"scheme": s, "front": n, "diff_max": max(r["diff_max"] for r in runs), "table": pd.concat([r["table"] for r in runs])}
+        row["per_seed"] = [(seed, r["front"], r["within"]) for seed, r in zip(seeds, runs)]
         rows.append(row)
     base = rows[0]["search_s"]
     print(f"# {args.study}, {args.trials} trials per scheme, seeds {seeds}; front chosen on the pool score, then validated\n")
@@ -135,6 +136,9 @@ def main(argv: list[str] | None = None) -> int:
             f"| {r['scheme']} | {r['front']} | {100 * r['within']:.0f} % | {100 * r['inside']:.0f} % | {r['diff_mean']:+.2f} | {r['diff_max']:.2f} | "
             f"{r['rel_sd']:.2f} | {r['spearman']:.3f} | {r['search_s']:.1f} | {r['search_s'] / base:.2f} |"
         )
+    print("\nper seed, validated inside the pool score's range (front sets):")
+    for r in rows:
+        print(f"  {r['scheme']}: " + ", ".join(f"seed {sd} {100 * w:.0f} % ({n})" for sd, n, w in r["per_seed"]))
     if args.fronts:
         for r in rows:
             print(f"\n## {r['scheme']}\n")
