@@ -245,6 +245,7 @@ def run_study(
     import optuna
 
     from . import robustness, search
+    from .report.early import EarlyFigures
     from .report.writer import ReportInput, report_tables, write_reports
     from .storage import resolve
 
@@ -290,115 +291,118 @@ def run_study(
         f"{sensitivity_text} ({timings['sensitivity']:.1f} s)"
     )
 
-    # 3. evaluator and objective -----------------------------------------------------
-    catalog = config.catalog()
-    baselines = config.baseline_sets()
-    evaluator = build_evaluator(config, signals, indices, workers=options.workers)
-    objective = search.Objective(
-        evaluator,
-        space,
-        catalog,
-        metric_names=config.metric_names(),
-        budget=config.search.budget,
-        max_mre=config.search.max_mre,
-        extras=robustness.SearchExtras.from_config(config),
-    )
-    validation: dict[str, Any] | None = None
-    if evaluator.validation.size:
-        validation = {
-            "n_pool": int(evaluator.pool.size),
-            "n_validation": int(evaluator.validation.size),
-            "scheme": _pool_scheme(config),
-            "n_bootstrap": int(config.evaluation.n_bootstrap),
-            "confidence": float(config.evaluation.confidence),
-        }
-
-    # 4. storage and search (the first writes) -----------------------------------
-    out = config.results_dir()
-    made_out = prepare_results_dir(out)
-    t = time.perf_counter()
-    if stored is not None:
-        outcome = stored
-    else:
-        sparse = search.sparse_layouts(
-            indices, space, catalog, driving_inputs=config.sensitivity.driving_inputs, targets=config.targets, n=config.search.n_sparse
+    # The figures that need no trial (sensitivity maps, signal sweeps) are drawn by a
+    # child process while the search runs; leaving this block stops it and cleans up.
+    with EarlyFigures(config, smap, signals, debug=debug) as early:
+        # 3. evaluator and objective -----------------------------------------------------
+        catalog = config.catalog()
+        baselines = config.baseline_sets()
+        evaluator = build_evaluator(config, signals, indices, workers=options.workers)
+        objective = search.Objective(
+            evaluator,
+            space,
+            catalog,
+            metric_names=config.metric_names(),
+            budget=config.search.budget,
+            max_mre=config.search.max_mre,
+            extras=robustness.SearchExtras.from_config(config),
         )
-        try:
-            with warnings.catch_warnings():
-                # Placement warnings are counted per evaluation by the evaluator; optuna's
-                # experimental-feature notes are noise in a CLI run.
-                warnings.simplefilter("ignore", PlacementWarning)
-                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-                outcome = search.run_search(
-                    config,
-                    objective,
-                    spec=spec,
-                    options=options,
-                    baselines=baselines,
-                    sparse=sparse,
-                    fresh=fresh,
-                    progress=progress,
-                    study_attrs={"data": data_text, "validation": validation},
-                )
-        except PlacementError:
-            # A storage that cannot be opened or a study that does not match: leave no
-            # empty results folder behind.
-            if made_out:
-                discard_results_dir(out)
-            raise
-    timings["search"] = time.perf_counter() - t
-    say(
-        f"search: {outcome.n_run} new trials ({outcome.n_before} before), {outcome.n_evaluated} evaluations, "
-        f"{outcome.n_duplicates} duplicates" + (f", {outcome.n_lost} lost and retried" if outcome.n_lost else "") + f" ({timings['search']:.1f} s)"
-    )
+        validation: dict[str, Any] | None = None
+        if evaluator.validation.size:
+            validation = {
+                "n_pool": int(evaluator.pool.size),
+                "n_validation": int(evaluator.validation.size),
+                "scheme": _pool_scheme(config),
+                "n_bootstrap": int(config.evaluation.n_bootstrap),
+                "confidence": float(config.evaluation.confidence),
+            }
 
-    # 5. reports -------------------------------------------------------------------
-    all_trials = outcome.study.get_trials(deepcopy=False)
-    reached = {t.user_attrs.get(search.ATTR_KEY) for t in search.counted_trials(all_trials)}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlacementWarning)
-        # Baselines the search did not reach (fewer trials than enqueued): evaluated
-        # here, outside the study, so that baselines.csv always has their numbers.
-        answers = {name: objective.evaluate_set(s) for name, s in baselines.items() if s.key not in reached}
-    facts = {
-        "data": data_text,
-        "sensitivity_source": sensitivity_text,
-        "sampler": config.search.sampler,
-        "n_new": outcome.n_run,
-        "budget": config.search.budget,
-        "sensitivity_undefined": int(getattr(smap.result, "n_undefined", 0)) + int(indices.isna().to_numpy().sum() if indices is not None else 0),
-        "sensitivity_warnings": n_sens_warnings,
-        "windows": config.features.windows,
-        "data_source": config.data.source,
-        "max_mre": config.search.max_mre,
-        "threshold": config.sensitivity.threshold,
-    }
-    t = time.perf_counter()
-    data = ReportInput(
-        config=config,
-        trials=all_trials,
-        baselines=baselines,
-        baseline_answers=answers,
-        smap=smap,
-        signals=signals,
-        facts=facts,
-        validation=validation,
-        storage_url=spec.dashboard_url or "memory",
-    )
-    tables = report_tables(data)
-    # The robustness columns refit the front's and the baselines' sets (fallbacks, tire variants).
-    tables.pareto, tables.baselines, facts["robustness"] = robustness.report_tables(config, evaluator, tables.pareto, tables.baselines, log=say)
-    reports = write_reports(data, out, tables=tables, timings=timings, started=t_start, debug=debug)
-    say(f"reports: {len(reports.files)} files in {out} ({time.perf_counter() - t:.1f} s)")
-    return StudyResult(
-        out_dir=out,
-        trials=reports.trials,
-        pareto=reports.pareto,
-        baselines=reports.baselines,
-        files=reports.files,
-        storage_url=spec.display,
-        dashboard=reports.dashboard,
-        timings=timings,
-        n_new=outcome.n_run,
-        notes=outcome.notes + reports.notes,
-    )
+        # 4. storage and search (the first writes) -----------------------------------
+        out = config.results_dir()
+        made_out = prepare_results_dir(out)
+        t = time.perf_counter()
+        if stored is not None:
+            outcome = stored
+        else:
+            sparse = search.sparse_layouts(
+                indices, space, catalog, driving_inputs=config.sensitivity.driving_inputs, targets=config.targets, n=config.search.n_sparse
+            )
+            try:
+                with warnings.catch_warnings():
+                    # Placement warnings are counted per evaluation by the evaluator; optuna's
+                    # experimental-feature notes are noise in a CLI run.
+                    warnings.simplefilter("ignore", PlacementWarning)
+                    warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                    outcome = search.run_search(
+                        config,
+                        objective,
+                        spec=spec,
+                        options=options,
+                        baselines=baselines,
+                        sparse=sparse,
+                        fresh=fresh,
+                        progress=progress,
+                        study_attrs={"data": data_text, "validation": validation},
+                    )
+            except PlacementError:
+                # A storage that cannot be opened or a study that does not match: leave no
+                # empty results folder behind.
+                if made_out:
+                    discard_results_dir(out)
+                raise
+        timings["search"] = time.perf_counter() - t
+        say(
+            f"search: {outcome.n_run} new trials ({outcome.n_before} before), {outcome.n_evaluated} evaluations, "
+            f"{outcome.n_duplicates} duplicates" + (f", {outcome.n_lost} lost and retried" if outcome.n_lost else "") + f" ({timings['search']:.1f} s)"
+        )
+
+        # 5. reports -------------------------------------------------------------------
+        all_trials = outcome.study.get_trials(deepcopy=False)
+        reached = {t.user_attrs.get(search.ATTR_KEY) for t in search.counted_trials(all_trials)}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PlacementWarning)
+            # Baselines the search did not reach (fewer trials than enqueued): evaluated
+            # here, outside the study, so that baselines.csv always has their numbers.
+            answers = {name: objective.evaluate_set(s) for name, s in baselines.items() if s.key not in reached}
+        facts = {
+            "data": data_text,
+            "sensitivity_source": sensitivity_text,
+            "sampler": config.search.sampler,
+            "n_new": outcome.n_run,
+            "budget": config.search.budget,
+            "sensitivity_undefined": int(getattr(smap.result, "n_undefined", 0)) + int(indices.isna().to_numpy().sum() if indices is not None else 0),
+            "sensitivity_warnings": n_sens_warnings,
+            "windows": config.features.windows,
+            "data_source": config.data.source,
+            "max_mre": config.search.max_mre,
+            "threshold": config.sensitivity.threshold,
+        }
+        t = time.perf_counter()
+        data = ReportInput(
+            config=config,
+            trials=all_trials,
+            baselines=baselines,
+            baseline_answers=answers,
+            smap=smap,
+            signals=signals,
+            facts=facts,
+            validation=validation,
+            storage_url=spec.dashboard_url or "memory",
+        )
+        tables = report_tables(data)
+        # The robustness columns refit the front's and the baselines' sets (fallbacks, tire variants).
+        tables.pareto, tables.baselines, facts["robustness"] = robustness.report_tables(config, evaluator, tables.pareto, tables.baselines, log=say)
+        reports = write_reports(data, out, tables=tables, timings=timings, started=t_start, debug=debug, early=early)
+        say(f"reports: {len(reports.files)} files in {out} ({time.perf_counter() - t:.1f} s)")
+        return StudyResult(
+            out_dir=out,
+            trials=reports.trials,
+            pareto=reports.pareto,
+            baselines=reports.baselines,
+            files=reports.files,
+            storage_url=spec.display,
+            dashboard=reports.dashboard,
+            timings=timings,
+            n_new=outcome.n_run,
+            notes=outcome.notes + reports.notes,
+        )

@@ -14,8 +14,6 @@ import os
 import shutil
 import tempfile
 import time
-import traceback
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -24,7 +22,6 @@ import pandas as pd
 import yaml
 
 from ..config import StudyConfig
-from ..errors import PlacementWarning
 from ..sensors import SensorSet
 
 __all__ = ["ReportInput", "Tables", "Reports", "report_tables", "write_reports"]
@@ -152,6 +149,7 @@ def write_reports(
     timings: dict[str, float],
     started: float | None = None,
     debug: bool = False,
+    early: Any = None,
 ) -> Reports:
     """Write every report file of a study into ``out``.
 
@@ -170,6 +168,9 @@ def write_reports(
         ``time.perf_counter()`` at the start of the study, for ``total``.
     debug : bool
         Let figure errors propagate instead of noting them.
+    early : EarlyFigures, optional
+        The search-independent figures, started before the search
+        (:mod:`placement.report.early`).
 
     Returns
     -------
@@ -202,7 +203,7 @@ def write_reports(
             encoding="utf-8",
         )
         if config.report.figures:
-            _figures(config, trials, pareto, base, data.smap, data.signals, tmp / "figures", notes, debug=debug, validation=data.validation)
+            _figures(config, trials, pareto, base, data.smap, data.signals, tmp / "figures", notes, debug=debug, validation=data.validation, early=early)
         timings["reports"] = time.perf_counter() - t
         if started is not None:
             timings["total"] = time.perf_counter() - started
@@ -238,20 +239,20 @@ def _figures(
     *,
     debug: bool,
     validation: Mapping[str, Any] | None = None,
+    early: Any = None,
 ) -> None:
-    """Every figure; one that fails is noted (and raised with ``debug``), the rest still drawn."""
+    """Every figure; one that fails is noted (and raised with ``debug``), the rest still drawn.
+
+    ``early`` (:class:`~placement.report.early.EarlyFigures`) holds the figures
+    that do not depend on the search, drawn while it ran; without it they are
+    drawn here.
+    """
     from .figures import plot_pareto, plot_position_type_frequency
 
+    from .early import draw_search_independent, try_figure
+
     def attempt(what: str, fn: Callable[[], Any]) -> None:
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", PlacementWarning)
-                fn()
-        except Exception as exc:  # a figure must not cost the engineer the study
-            if debug:
-                raise
-            notes.append(f"figure {what} not drawn: {exc.__class__.__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
-            traceback.clear_frames(exc.__traceback__)
+        try_figure(what, fn, notes, debug=debug)
 
     attempt("pareto", lambda: plot_pareto(trials, pareto, baselines, folder / "pareto.png", budget=config.search.budget, title=f"{config.name}: cost against error", validation=validation))
     attempt(
@@ -259,31 +260,7 @@ def _figures(
         lambda: plot_position_type_frequency(pareto, folder / "position_type_frequency.png", types=config.space.types, positions=config.space.positions),
     )
 
-    def sensitivity() -> None:
-        from .sensitivity import plot_sensitivity
-
-        # First-order index of the targets' main driving inputs (the paper's Figures 7-8),
-        # which is what the feature selection reads; then every input's map, one file each.
-        main_inputs = [config.sensitivity.driving_inputs[f][0] for f in config.targets if config.sensitivity.driving_inputs.get(f)]
-        inputs = [i for i in dict.fromkeys(main_inputs) if i in config.sensitivity.inputs] or None
-        plot_sensitivity(smap, folder / "sensitivity_S.png", value="S", inputs=inputs, title=f"{config.name}: first-order MDRM index S")
-        for name in config.sensitivity.inputs:
-            plot_sensitivity(smap, folder / f"sensitivity_S_{name}.png", value="S", inputs=[name], title=f"{config.name}: first-order MDRM index S of {name}")
-
-    attempt("sensitivity", sensitivity)
-    if config.report.signals:
-
-        def signal_figures() -> None:
-            from .signals import plot_signals
-
-            # The paper's Figures 9-12 need pure slip sweeps: the model simulates them;
-            # a dataset is drawn as it is (its sweep rows, if it has them).
-            if config.data.source == "model":
-                from ..tire import TireModel
-
-                source: Any = TireModel()
-            else:
-                source = signals
-            plot_signals(source, path=folder / "signals")
-
-        attempt("signals", signal_figures)
+    if early is not None:
+        early.collect(folder, notes, debug=debug)
+    else:
+        draw_search_independent(config, smap, signals, folder, notes, debug=debug)

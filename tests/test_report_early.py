@@ -1,0 +1,76 @@
+"""Search-independent figures drawn ahead in a child process: the same files, no leftovers."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import pytest
+
+from placement.config import parse_config
+from placement.errors import SensitivityWarning
+from placement.report.early import EarlyFigures, draw_search_independent
+from placement.sensitivity import sensitivity_map
+from placement.tire import TireModel
+
+
+@pytest.fixture(scope="module")
+def study():
+    config = parse_config({"name": "early", "report": {"signals": False}}, check_data=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SensitivityWarning)
+        smap = sensitivity_map(TireModel(), n_samples=256)
+    return config, smap
+
+
+def _names(folder: Path) -> list[str]:
+    return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+
+
+def test_child_draws_what_the_report_would(study, tmp_path: Path):
+    config, smap = study
+    here = tmp_path / "here"
+    here.mkdir()
+    notes_here: list[str] = []
+    draw_search_independent(config, smap, None, here, notes_here, debug=True)
+    ahead = tmp_path / "ahead"
+    ahead.mkdir()
+    notes: list[str] = []
+    with EarlyFigures(config, smap, None) as early:
+        assert early._process is not None  # Linux: forked
+        folder = early._folder
+        early.collect(ahead, notes)
+    assert _names(ahead) == _names(here) and _names(here)  # sensitivity_S.png and one per input
+    assert notes == notes_here == []
+    assert not folder.exists()  # its temporary folder is gone
+
+
+def test_a_killed_child_is_replaced_by_drawing_in_process(study, tmp_path: Path):
+    config, smap = study
+    early = EarlyFigures(config, smap, None)
+    early.start()
+    early._process.kill()
+    notes: list[str] = []
+    early.collect(tmp_path, notes)
+    assert "sensitivity_S.png" in _names(tmp_path)
+    assert early._folder is None
+
+
+def test_leaving_early_stops_the_child_and_cleans_up(study):
+    config, smap = study
+    with pytest.raises(KeyboardInterrupt):
+        with EarlyFigures(config, smap, None) as early:
+            process, folder = early._process, early._folder
+            raise KeyboardInterrupt
+    process.join(5)
+    assert not process.is_alive()
+    assert not folder.exists()
+
+
+def test_no_figures_no_child(study, tmp_path: Path):
+    config, smap = study
+    config = config.model_copy(update={"report": config.report.model_copy(update={"figures": False})})
+    with EarlyFigures(config, smap, None) as early:
+        assert early._process is None
+        early.collect(tmp_path, [])
+    assert _names(tmp_path) == []
