@@ -503,9 +503,19 @@ def config_fingerprint(config: StudyConfig, space: SearchSpace) -> str:
     A study may be resumed only with the same fingerprint (``robustness`` only changes
     the reports): the same data, seed,
     sensitivity, catalog, estimator, evaluation, targets, objectives, constraints
-    and sensor space.  The sampler, trial count, storage and reports may change.
+    and sensor space.  The sampler, trial count, storage, fitting threads and
+    reports may change.
     """
-    relevant = config.model_dump(exclude={"search": {"n_trials", "sampler", "population_size", "storage", "n_sparse"}, "report": True, "description": True, "baselines": True, "robustness": True})
+    relevant = config.model_dump(
+        exclude={
+            "search": {"n_trials", "sampler", "population_size", "storage", "n_sparse"},
+            "evaluation": {"threads"},
+            "report": True,
+            "description": True,
+            "baselines": True,
+            "robustness": True,
+        }
+    )
     text = json.dumps({"config": relevant, "space": space.signature()}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -104,3 +104,16 @@ def test_study_threads_share_the_cores_among_workers():
 
     with pytest.raises(ConfigError, match="evaluation.threads"):
         parse_config({"name": "t", "evaluation": {"threads": 0}}, check_data=False)
+
+
+def test_threads_do_not_change_what_a_study_is():
+    """A study resumes with another thread count: the fingerprint ignores it (the numbers are the same)."""
+    from placement.config import parse_config
+    from placement.search import SearchSpace, config_fingerprint
+
+    a = parse_config({"name": "t"}, check_data=False)
+    b = parse_config({"name": "t", "evaluation": {"threads": 1}}, check_data=False)
+    c = parse_config({"name": "t", "evaluation": {"n_folds": 4}}, check_data=False)
+    space = SearchSpace.from_config(a.space)
+    assert config_fingerprint(a, space) == config_fingerprint(b, space)
+    assert config_fingerprint(a, space) != config_fingerprint(c, space)
