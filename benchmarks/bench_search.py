@@ -14,7 +14,10 @@ folder keyed by the config fingerprint, shared by methods and reruns; each run's
 order is cached beside it (``--report-only`` rescores them).  A run's front is chosen on the
 pool MRE; its hypervolume (cost € × log10 validated MRE %, reference 1.1 × the dearest set
 and 100 %) is divided by that of the best-known front, the non-dominated union of every
-evaluated set on (cost, validated MRE), an upper bound of every run.
+evaluated set on (cost, validated MRE), an upper bound of every run.  It is chosen on the
+validated errors, which no search sees, so no front chosen on the pool score reaches it; the
+*ceiling* line prints what one does when chosen from every set any method evaluated, the most
+a search over those sets could report.
 
     python benchmarks/bench_search.py                       # 5 seeds, 600 trials; ~15 min cold on a busy 2-core box
     python benchmarks/bench_search.py --report-only         # the table from the cached runs
