@@ -68,6 +68,7 @@ __all__ = [
     "GreedyState",
     "greedy_forward_state",
     "added_channels",
+    "added_channels_by_key",
     "LocalSearchSampler",
     "PROPOSAL_ATTR",
     "EMPTY_MRE_PCT",
@@ -293,16 +294,50 @@ def random_sparse_set(space: Any, rng: np.random.Generator, *, max_placements: i
 def non_dominated_mask(points: np.ndarray) -> np.ndarray:
     """Rows of ``points`` (all objectives minimised) that no other row dominates; duplicates kept once.
 
+    Of a group of identical non-dominated rows the first (lowest index) is kept.
+    Two objectives without NaN take a sort and a running minimum
+    (O(n log n)); any other input takes the pairwise comparison (O(n²)), which
+    gives the same answer where both apply.
+
     Parameters
     ----------
     points : ndarray, shape (n, m)
-        Finite objective vectors.
+        Finite objective vectors (±inf allowed).
 
     Returns
     -------
     ndarray of bool, shape (n,)
     """
-    p = np.asarray(points, dtype=float).reshape(len(points), -1)
+    p = np.asarray(points, dtype=float)
+    if len(p) == 0:  # no row: nothing to reshape (an empty row count has no column count)
+        return np.zeros(0, dtype=bool)
+    p = p.reshape(len(p), -1)
+    if p.shape[1] == 2 and not np.isnan(p).any():
+        return _non_dominated_2d(p)
+    return _non_dominated_general(p)
+
+
+def _non_dominated_2d(p: np.ndarray) -> np.ndarray:
+    """:func:`non_dominated_mask` of two NaN-free objectives by one sort.
+
+    Sorted by (first, second, index), every row before a row is no worse in the
+    first objective; so a row is kept exactly when each row before it has a
+    larger second objective.  One that does not either dominates it or is an
+    identical row of lower index.
+    """
+    n = len(p)
+    order = np.lexsort((np.arange(n), p[:, 1], p[:, 0]))
+    b = p[order, 1]
+    # the first sorted row has no row before it (an inf sentinel would drop it when its own value is inf)
+    kept = np.ones(n, dtype=bool)
+    kept[1:] = np.minimum.accumulate(b)[:-1] > b[1:]
+    keep = np.zeros(n, dtype=bool)
+    keep[order] = kept
+    return keep
+
+
+def _non_dominated_general(p: np.ndarray) -> np.ndarray:
+    """:func:`non_dominated_mask` by pairwise comparison: any number of objectives, NaN never dominates."""
     keep = np.ones(len(p), dtype=bool)
     for i in range(len(p)):
         if not keep[i]:
@@ -361,6 +396,18 @@ def added_channels(origin: SensorSet, target: SensorSet, catalog: SensorCatalog)
     return frozenset(set(target.channels(catalog)) - set(origin.channels(catalog)))
 
 
+def added_channels_by_key(
+    origin: SensorSet, targets: Iterable[Neighbour], catalog: SensorCatalog
+) -> dict[str, frozenset[tuple[str, str, int]]]:
+    """:func:`added_channels` from ``origin`` to each of ``targets``, by the target's key.
+
+    The origin's channels are read once for all targets (a greedy step asks
+    for every forward neighbour of one set).
+    """
+    base = set(origin.channels(catalog))
+    return {n.key: frozenset(set(n.sensor_set.channels(catalog)) - base) for n in targets}
+
+
 def greedy_forward_state(
     scores: Mapping[str, float],
     space: Any,
@@ -371,6 +418,7 @@ def greedy_forward_state(
     forward: Callable[[SensorSet], list[Neighbour]] | None = None,
     backward: Callable[[SensorSet], list[Neighbour]] | None = None,
     width: int | None = None,
+    added: Callable[[SensorSet, list[Neighbour]], Mapping[str, frozenset[tuple[str, str, int]]]] | None = None,
 ) -> GreedyState:
     """Replay the greedy cost-efficiency path on the evaluated sets and say what it needs next.
 
@@ -403,12 +451,17 @@ def greedy_forward_state(
         function, ``backward=None`` makes a forward-only path.
     width : int, optional
         Lazy step width (None: every forward move, the plain greedy step).
+    added : callable, optional
+        ``f(set, forward(set))`` → neighbour key → the channels it adds
+        (:func:`added_channels_by_key`, which is the default); a caller that
+        replays the path again and again passes a cached one.
 
     Returns
     -------
     GreedyState
     """
     step = forward or (lambda s: forward_neighbours(s, space, catalog))
+    adds = added or (lambda s, candidates: added_channels_by_key(s, candidates, catalog))
     waiting_keys = set(pending)
 
     def mre(key: str) -> float:
@@ -430,9 +483,9 @@ def greedy_forward_state(
     last_gain: dict[frozenset[tuple[str, str, int]], float] = {}
     for _ in range(max_steps):
         candidates = step(current)
-        added = {n.key: added_channels(current, n.sensor_set, catalog) for n in candidates} if width else {}
+        gained = adds(current, candidates) if width else {}
         if width and path:
-            ranked = sorted(candidates, key=lambda n: -last_gain.get(added[n.key], math.inf))
+            ranked = sorted(candidates, key=lambda n: -last_gain.get(gained[n.key], math.inf))
             candidates = sorted(ranked[:width], key=lambda n: (n.cost, n.key))
         state = needs(candidates)
         if state is not None:
@@ -441,7 +494,7 @@ def greedy_forward_state(
         for n in candidates:  # cheapest first, so ties go to the cheaper set
             gain = efficiency(current_mre, current_cost, scores[n.key], n.cost)
             if width:
-                last_gain[added[n.key]] = gain
+                last_gain[gained[n.key]] = gain
             if gain > best_gain:
                 best, best_gain = n, gain
         if best is None:
@@ -471,10 +524,54 @@ def greedy_forward_state(
 class _Seen:
     """What the study's trials say: evaluated sets, their objective values, pending proposals."""
 
-    scores: dict[str, float]  # key → combined MRE % (inf when failed or infeasible)
-    values: dict[str, tuple[float, ...]]  # key → objective values of complete feasible trials
+    scores: dict[str, float]  # key → best combined MRE % (inf when failed or infeasible)
+    values: dict[str, tuple[float, ...]]  # key → objective values of its first complete feasible trial
     sets: dict[str, SensorSet]
-    pending: dict[str, int]  # key → lowest unfinished trial number holding it
+    pending: dict[str, int]  # key → lowest unfinished trial number holding it, keys not scored
+
+
+_FINISHED = (TrialState.COMPLETE, TrialState.FAIL)
+
+
+@dataclass(frozen=True)
+class _Finished:
+    """What one finished (COMPLETE or FAIL) trial tells the sampler; it never changes.
+
+    Attributes
+    ----------
+    key : str or None
+        Its ``config_key`` attribute, else its parameters' set's key; None: not a set.
+    sensor_set : SensorSet or None
+        Its parameters' set when that set has ``key``.
+    mre : float
+        Its combined MRE in %, inf when it failed or is infeasible.
+    values : tuple of float or None
+        Its objective values when it is feasible and they are finite.
+    holds : tuple of str
+        Its ``config_key`` attribute and proposal, whichever it has (for ``_rival``).
+    """
+
+    key: str | None
+    sensor_set: SensorSet | None
+    mre: float
+    values: tuple[float, ...] | None
+    holds: tuple[str, ...]
+
+
+def _take(f: _Finished, scores: dict[str, float], values: dict[str, tuple[float, ...]], sets: dict[str, SensorSet]) -> None:
+    """Add one finished trial to the :class:`_Seen` fields; trials must come in trial-number order.
+
+    The order decides the first feasible values of a key and the order of
+    ``values`` (which :func:`non_dominated_mask` keeps of two identical points).
+    """
+    if f.key is None:
+        return
+    if f.sensor_set is not None:
+        sets.setdefault(f.key, f.sensor_set)
+    if f.key not in scores or f.mre < scores[f.key]:
+        scores[f.key] = f.mre
+    if f.values is not None:
+        values.setdefault(f.key, f.values)
 
 
 def _space_from_distributions(distributions: Mapping[str, BaseDistribution]) -> Any:
@@ -553,8 +650,20 @@ class LocalSearchSampler(BaseSampler):
         self._layers = max(1, int(layers))
         self._max_random_tries = int(max_random_tries)
         self._independent = RandomSampler(seed=seed)
-        # caches only: decoded finished trials never change
-        self._decoded: dict[int, tuple[str, SensorSet] | None] = {}
+        # Caches only (the study is the state): a finished trial never changes, so each
+        # is read once into _finished, and its share of _Seen is kept in _scores, _values
+        # and _sets (in trial-number order up to _last) and its keys in _holders.
+        self._study_id: tuple[int, int] | None = None
+        self._finished: dict[int, _Finished] = {}
+        self._last = -1  # the highest trial number in _finished
+        self._prefix = 0  # trials 0 .. _prefix - 1 are all in _finished
+        self._scores: dict[str, float] = {}
+        self._values: dict[str, tuple[float, ...]] = {}
+        self._sets: dict[str, SensorSet] = {}
+        self._holders: dict[str, set[int]] = {}
+        self._added_cache: dict[str, dict[str, frozenset[tuple[str, str, int]]]] = {}
+        self._distributions_of: Any = None
+        self._space_distributions: Mapping[str, BaseDistribution] = {}
         self._neighbour_cache: dict[str, list[Neighbour]] = {}
         self._forward_cache: dict[str, list[Neighbour]] = {}
         self._backward_cache: dict[str, list[Neighbour]] = {}
@@ -566,7 +675,7 @@ class LocalSearchSampler(BaseSampler):
 
     def infer_relative_search_space(self, study: optuna.Study, trial: FrozenTrial) -> dict[str, BaseDistribution]:
         space = self._resolve_space(study)
-        return {} if space is None else dict(space.distributions())
+        return {} if space is None else dict(self._distributions(space))
 
     def sample_relative(self, study: optuna.Study, trial: FrozenTrial, search_space: dict[str, BaseDistribution]) -> dict[str, Any]:
         space = self._resolve_space(study)
@@ -578,7 +687,7 @@ class LocalSearchSampler(BaseSampler):
             proposal = self._propose(seen, space, trial.number, excluded)
             study._storage.set_trial_system_attr(trial._trial_id, PROPOSAL_ATTR, proposal.key)
             # Another worker may have chosen the same set meanwhile (see _rival).
-            rival = self._rival(study, proposal.key, trial.number)
+            rival = self._rival(study, space, proposal.key, trial.number)
             if not rival:
                 return space.encode(proposal)
             excluded.add(proposal.key)
@@ -597,9 +706,15 @@ class LocalSearchSampler(BaseSampler):
                         break
         return self._space
 
+    def _distributions(self, space: Any) -> Mapping[str, BaseDistribution]:
+        """``space.distributions()`` built once per space: every trial asks for it."""
+        if self._distributions_of is not space:
+            self._distributions_of, self._space_distributions = space, space.distributions()
+        return self._space_distributions
+
     def _decode(self, trial: FrozenTrial, space: Any) -> tuple[str, SensorSet] | None:
         """The trial's set: its ``config_key`` attribute's set, decoded from its parameters."""
-        if not all(name in trial.params for name in space.distributions()):
+        if not all(name in trial.params for name in self._distributions(space)):
             return None
         try:
             s = space.decode(trial.params)
@@ -607,44 +722,114 @@ class LocalSearchSampler(BaseSampler):
             return None
         return s.key, s
 
-    def _read(self, study: optuna.Study, space: Any, *, exclude_trial: int) -> _Seen:
+    def _finish(self, trial: FrozenTrial, space: Any) -> _Finished:
+        """What a finished trial tells the sampler (read once: it never changes)."""
         from .search import ATTR_FEASIBLE, ATTR_KEY
 
-        seen = _Seen({}, {}, {}, {})
-        for t in study.get_trials(deepcopy=False):
+        decoded = self._decode(trial, space)
+        key = trial.user_attrs.get(ATTR_KEY) or (decoded[0] if decoded else None)
+        holds = tuple(k for k in (trial.system_attrs.get(PROPOSAL_ATTR), trial.user_attrs.get(ATTR_KEY)) if k is not None)
+        if key is None:
+            return _Finished(None, None, math.inf, None, holds)
+        feasible = trial.state == TrialState.COMPLETE and trial.values is not None and bool(trial.user_attrs.get(ATTR_FEASIBLE, True))
+        constraints = trial.constraints.values() if isinstance(trial.constraints, dict) else trial.constraints
+        feasible = feasible and all(float(c) <= 0 for c in constraints)
+        values = None
+        if feasible and trial.values is not None and all(math.isfinite(v) for v in trial.values):
+            values = tuple(float(v) for v in trial.values)
+        return _Finished(
+            key,
+            decoded[1] if decoded is not None and decoded[0] == key else None,
+            _combined_mre(trial) if feasible else math.inf,
+            values,
+            holds,
+        )
+
+    def _sync(self, study: optuna.Study, space: Any) -> list[FrozenTrial]:
+        """Read the trials finished since the last call into the caches; returns the unfinished ones.
+
+        Workers finish trials in any order, so one may finish below a number
+        already taken in: then the kept fields are rebuilt in trial-number
+        order, as a read of every trial from scratch would give them.
+        """
+        study_id = (id(study._storage), study._study_id)  # noqa: SLF001
+        if study_id != self._study_id:  # a sampler given another study: nothing cached applies
+            self._study_id = study_id
+            self._finished, self._last, self._holders, self._prefix = {}, -1, {}, 0
+            self._scores, self._values, self._sets = {}, {}, {}
+        trials = study.get_trials(deepcopy=False)
+        # optuna's storages list a study's trials in creation order, which is number order
+        # 0, 1, ...: the leading run of trials already read is skipped without a look, so a
+        # proposal does not walk the whole study again.
+        start = self._prefix
+        if start and (start > len(trials) or trials[start - 1].number != start - 1):
+            start = self._prefix = 0  # not listed that way: look at every trial
+        unfinished, new = [], []
+        for t in trials[start:]:
+            if t.number in self._finished:
+                continue
+            (new if t.state in _FINISHED else unfinished).append(t)
+        if not new:
+            return unfinished
+        new.sort(key=lambda t: t.number)
+        in_order = new[0].number > self._last
+        for t in new:
+            f = self._finish(t, space)
+            self._finished[t.number] = f
+            for k in f.holds:
+                self._holders.setdefault(k, set()).add(t.number)
+            if in_order:
+                _take(f, self._scores, self._values, self._sets)
+        if not in_order:
+            self._scores, self._values, self._sets = self._fields(exclude_trial=None)
+        self._last = max(self._last, new[-1].number)
+        i = self._prefix
+        while i < len(trials) and trials[i].number == i and i in self._finished:
+            i += 1
+        self._prefix = i
+        return unfinished
+
+    def _fields(self, *, exclude_trial: int | None) -> tuple[dict[str, float], dict[str, tuple[float, ...]], dict[str, SensorSet]]:
+        """``scores``, ``values`` and ``sets`` of the finished trials but one, from scratch."""
+        scores: dict[str, float] = {}
+        values: dict[str, tuple[float, ...]] = {}
+        sets: dict[str, SensorSet] = {}
+        for number in sorted(self._finished):
+            if number != exclude_trial:
+                _take(self._finished[number], scores, values, sets)
+        return scores, values, sets
+
+    def _read(self, study: optuna.Study, space: Any, *, exclude_trial: int) -> _Seen:
+        """What the study's trials say, without trial ``exclude_trial`` (the one being proposed for).
+
+        Finished trials come from the caches (:meth:`_sync`); only the
+        unfinished ones are read again, as their parameters and proposals
+        may still be written.
+        """
+        from .search import ATTR_KEY
+
+        unfinished = self._sync(study, space)
+        if exclude_trial in self._finished:
+            scores, values, sets = self._fields(exclude_trial=exclude_trial)
+        else:
+            scores, values, sets = dict(self._scores), dict(self._values), dict(self._sets)
+        seen = _Seen(scores, values, sets, {})
+        for t in unfinished:
             if t.number == exclude_trial:
                 continue
-            finished = t.state in (TrialState.COMPLETE, TrialState.FAIL)
-            if finished:
-                if t.number not in self._decoded:
-                    self._decoded[t.number] = self._decode(t, space)
-                decoded = self._decoded[t.number]
-            else:
-                decoded = self._decode(t, space)
+            decoded = self._decode(t, space)
             key = t.user_attrs.get(ATTR_KEY) or (decoded[0] if decoded else None)
-            if key is None and not finished:
+            if key is None:
                 key = t.system_attrs.get(PROPOSAL_ATTR)
             if key is None:
                 continue
             if decoded is not None and decoded[0] == key:
                 seen.sets.setdefault(key, decoded[1])
-            if not finished:
-                if t.state in (TrialState.RUNNING, TrialState.WAITING):
-                    seen.pending[key] = min(seen.pending.get(key, t.number), t.number)
-                continue
-            feasible = t.state == TrialState.COMPLETE and t.values is not None and bool(t.user_attrs.get(ATTR_FEASIBLE, True))
-            constraints = t.constraints.values() if isinstance(t.constraints, dict) else t.constraints
-            feasible = feasible and all(float(c) <= 0 for c in constraints)
-            mre = _combined_mre(t) if feasible else math.inf
-            if key not in seen.scores or mre < seen.scores[key]:
-                seen.scores[key] = mre
-            if feasible and t.values is not None and all(math.isfinite(v) for v in t.values):
-                seen.values.setdefault(key, tuple(float(v) for v in t.values))
-        for key in seen.scores:
-            seen.pending.pop(key, None)
+            if t.state in (TrialState.RUNNING, TrialState.WAITING) and key not in seen.scores:
+                seen.pending[key] = min(seen.pending.get(key, t.number), t.number)
         return seen
 
-    def _rival(self, study: optuna.Study, key: str, number: int) -> bool:
+    def _rival(self, study: optuna.Study, space: Any, key: str, number: int) -> bool:
         """Whether another trial holds the same set (proposed, or already evaluated).
 
         Read after this trial's own proposal was written: of two workers that chose
@@ -654,7 +839,10 @@ class LocalSearchSampler(BaseSampler):
         """
         from .search import ATTR_KEY
 
-        for t in study.get_trials(deepcopy=False):
+        unfinished = self._sync(study, space)
+        if any(n != number for n in self._holders.get(key, ())):
+            return True
+        for t in unfinished:
             if t.number != number and (t.system_attrs.get(PROPOSAL_ATTR) == key or t.user_attrs.get(ATTR_KEY) == key):
                 return True
         return False
@@ -679,6 +867,17 @@ class LocalSearchSampler(BaseSampler):
     def _backward_moves(self, s: SensorSet, space: Any) -> list[Neighbour]:
         return self._cached_moves(self._backward_cache, backward_neighbours, s, space)
 
+    def _added(self, s: SensorSet, candidates: list[Neighbour]) -> Mapping[str, frozenset[tuple[str, str, int]]]:
+        """:func:`added_channels_by_key` once per set: the greedy path is replayed for every proposal.
+
+        ``candidates`` is always ``self._forward(s)``, so the set's key names the answer.
+        """
+        out = self._added_cache.get(s.key)
+        if out is None:
+            out = added_channels_by_key(s, candidates, self._catalog)
+            self._added_cache[s.key] = out
+        return out
+
     def _propose(self, seen: _Seen, space: Any, number: int, excluded: set[str]) -> SensorSet:
         taken = set(seen.scores) | set(seen.pending) | excluded
         rng = np.random.default_rng([self._seed, number])
@@ -691,6 +890,7 @@ class LocalSearchSampler(BaseSampler):
                 forward=lambda s: self._forward(s, space),
                 backward=(lambda s: self._backward_moves(s, space)) if self._backward else None,
                 width=self._width,
+                added=self._added,
             )
             if state.proposal is not None:
                 return state.proposal

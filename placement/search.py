@@ -61,6 +61,11 @@ import pandas as pd
 from optuna.distributions import CategoricalDistribution, IntDistribution
 from optuna.trial import FrozenTrial, TrialState
 
+try:  # Study.tell without the deep copy of the trial it returns (see _tell)
+    from optuna.study._tell import _tell_with_warning
+except ImportError:  # pragma: no cover - an optuna that moved it: tell as usual
+    _tell_with_warning = None
+
 from .config import SpaceConfig, StudyConfig
 from .errors import ConfigError, PlacementError
 from .robustness import SEARCH_VALUES
@@ -247,6 +252,13 @@ class SearchSpace:
 
 def _clean(value: Any) -> Any:
     """JSON-safe copy: NaN/inf → None, numpy scalars → Python, tuples → lists."""
+    kind = type(value)
+    # Most leaves of a trial's result are plain floats, ints and strings: answered before the
+    # isinstance checks against abstract classes (Mapping), which cost more than the rest.
+    if kind is float:
+        return value if math.isfinite(value) else None
+    if kind is str or kind is int or kind is bool:
+        return value
     if isinstance(value, Mapping):
         return {str(k): _clean(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -414,6 +426,8 @@ class Objective:
 
         Besides optuna 5's named constraints, the constraint values are written
         as the ``constraints`` list optuna-dashboard 0.21 reads (module docstring).
+        The returned trial may be the storage's own record (:func:`_tell`): read
+        it, never modify it.
         """
         for k, v in attrs.items():
             trial.set_user_attr(k, v)
@@ -423,8 +437,8 @@ class Objective:
             trial.storage.set_trial_system_attr(trial._trial_id, _OLD_CONSTRAINTS, _old_constraints(answer.constraints))  # noqa: SLF001
         if answer.values is None:
             # NaN-free FAIL: samplers ignore the trial (see the module docstring).
-            return trial.study.tell(trial, state=TrialState.FAIL, skip_if_finished=True)
-        return trial.study.tell(trial, list(answer.values), skip_if_finished=True)
+            return _tell(trial, None, TrialState.FAIL)
+        return _tell(trial, list(answer.values), None)
 
     def __call__(self, trial: optuna.Trial) -> tuple[float, ...]:
         """An objective for ``study.optimize`` (the engine itself uses :meth:`resolve` and :meth:`record`)."""
@@ -438,6 +452,21 @@ class Objective:
             # NaN tells optuna to mark the trial FAIL (see the module docstring).
             return tuple(float("nan") for _ in self.metric_names)
         return answer.values
+
+
+def _tell(trial: optuna.Trial, values: list[float] | None, state: TrialState | None) -> FrozenTrial:
+    """``trial.study.tell(trial, values, state=state, skip_if_finished=True)`` without its copy.
+
+    ``Study.tell`` returns a deep copy of the finished trial, and a trial's
+    result attribute (metrics, features, timings) makes that copy cost more
+    than the rest of writing it; the engine only reads the trial, so the
+    storage's own record is returned instead.
+    """
+    study = trial.study
+    if _tell_with_warning is None:
+        return study.tell(trial, values, state=state, skip_if_finished=True)
+    _tell_with_warning(study=study, trial=trial, value_or_values=values, state=state, skip_if_finished=True)
+    return study._storage.get_trial(trial._trial_id)  # noqa: SLF001
 
 
 # ------------------------------------------------------------------------ samplers

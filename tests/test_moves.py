@@ -153,6 +153,48 @@ def test_non_dominated_mask_and_efficiency() -> None:
     assert moves.efficiency(1.0, 0.0, float("nan"), 10.0) == -math.inf
 
 
+def _front_by_definition(p: np.ndarray) -> list[bool]:
+    """Row by row: no row dominates it, and no earlier row is identical to it."""
+    n = len(p)
+    return [
+        not any(bool(np.all(p[j] <= p[i]) and np.any(p[j] < p[i])) for j in range(n))
+        and not any(bool(np.all(p[j] == p[i])) for j in range(i))
+        for i in range(n)
+    ]
+
+
+# few distinct values, so ties in one objective and whole duplicate rows are common;
+# -0.0 equals 0.0, and ±inf are finite enough to compare
+_OBJECTIVE_VALUES = st.sampled_from([0.0, -0.0, 1.0, 2.0, 2.5, 3.0, math.inf, -math.inf])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(_OBJECTIVE_VALUES, _OBJECTIVE_VALUES), max_size=30))
+def test_two_objective_front_by_sorting_equals_the_pairwise_one(rows: list[tuple[float, float]]) -> None:
+    p = np.array(rows, dtype=float).reshape(-1, 2)
+    fast = moves.non_dominated_mask(p)
+    np.testing.assert_array_equal(fast, moves._non_dominated_general(p))
+    np.testing.assert_array_equal(fast, _front_by_definition(p))
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(_OBJECTIVE_VALUES, _OBJECTIVE_VALUES, _OBJECTIVE_VALUES, st.sampled_from([0.0, 1.0, math.nan])), max_size=20), st.sampled_from([1, 2, 3]))
+def test_front_of_three_objectives_or_with_nan_is_the_pairwise_one(rows: list[tuple[float, ...]], m: int) -> None:
+    # the last column carries NaN into 1, 2 or 3 objectives; a NaN row neither dominates nor is dominated
+    p = np.array(rows, dtype=float).reshape(-1, 4)[:, 4 - m :]
+    np.testing.assert_array_equal(moves.non_dominated_mask(p), _front_by_definition(p))
+
+
+@settings(max_examples=60, deadline=None)
+@given(space_and_set())
+def test_added_channels_by_key_is_added_channels_per_neighbour(case: tuple[search.SearchSpace, SensorSet]) -> None:
+    space, origin = case
+    fwd = moves.forward_neighbours(origin, space, CATALOG)
+    by_key = moves.added_channels_by_key(origin, fwd, CATALOG)
+    assert by_key == {n.key: moves.added_channels(origin, n.sensor_set, CATALOG) for n in fwd}
+    assert all(by_key[n.key] for n in fwd), "a forward move adds a channel"
+
+
 def test_greedy_state_replays_the_path() -> None:
     space = search.SearchSpace.from_config(SpaceConfig(positions=["crown"], types=["accelerometer"], max_count=1))
     # the first step needs every single sensor
@@ -281,6 +323,116 @@ def test_two_processes_sharing_a_journal_study(tmp_path: Path) -> None:
         assert p.exitcode == 0
     keys = _keys(optuna.load_study(study_name="s", storage=storage))
     assert len(keys) == 80 and len(set(keys)) == 80, f"{80 - len(set(keys))} duplicate proposals"
+
+
+def _read_from_scratch(trials: list[optuna.trial.FrozenTrial], space: search.SearchSpace, exclude_trial: int) -> Any:
+    """The sampler's reading of a study's trials (in number order), as it was before it kept finished ones."""
+    decode = LocalSearchSampler(space, CATALOG)._decode
+    seen = moves._Seen({}, {}, {}, {})
+    for t in trials:
+        if t.number == exclude_trial:
+            continue
+        finished = t.state in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL)
+        decoded = decode(t, space)
+        key = t.user_attrs.get(search.ATTR_KEY) or (decoded[0] if decoded else None)
+        if key is None and not finished:
+            key = t.system_attrs.get(moves.PROPOSAL_ATTR)
+        if key is None:
+            continue
+        if decoded is not None and decoded[0] == key:
+            seen.sets.setdefault(key, decoded[1])
+        if not finished:
+            if t.state in (optuna.trial.TrialState.RUNNING, optuna.trial.TrialState.WAITING):
+                seen.pending[key] = min(seen.pending.get(key, t.number), t.number)
+            continue
+        feasible = t.state == optuna.trial.TrialState.COMPLETE and t.values is not None and bool(t.user_attrs.get(search.ATTR_FEASIBLE, True))
+        feasible = feasible and all(float(c) <= 0 for c in t.constraints.values())
+        mre = moves._combined_mre(t) if feasible else math.inf
+        if key not in seen.scores or mre < seen.scores[key]:
+            seen.scores[key] = mre
+        if feasible and t.values is not None and all(math.isfinite(v) for v in t.values):
+            seen.values.setdefault(key, tuple(float(v) for v in t.values))
+    for key in seen.scores:
+        seen.pending.pop(key, None)
+    return seen
+
+
+def _rival_from_scratch(trials: list[optuna.trial.FrozenTrial], key: str, number: int) -> bool:
+    return any(
+        t.number != number and (t.system_attrs.get(moves.PROPOSAL_ATTR) == key or t.user_attrs.get(search.ATTR_KEY) == key)
+        for t in trials
+    )
+
+
+@pytest.mark.parametrize("seed, shuffled", [(seed, False) for seed in range(6)] + [(seed, True) for seed in range(6, 8)])
+def test_kept_reading_equals_a_reading_from_scratch_when_trials_finish_out_of_order(seed: int, shuffled: bool) -> None:
+    """Trials of a few repeated sets start and finish in random order (as with several workers),
+    some infeasible, failed, pruned or over a constraint, some with a key their parameters do not
+    decode to; after every change one sampler's kept reading equals a reading of every trial.
+    ``shuffled``: the study lists its trials out of number order, which no optuna storage does."""
+    space = search.SearchSpace.from_config(SMALL)
+    rng = np.random.default_rng(seed)
+    study = optuna.create_study(directions=["minimize", "minimize"], sampler=optuna.samplers.RandomSampler(seed=seed))
+    sampler = LocalSearchSampler(space, CATALOG, seed=seed)
+    pool = [space.decode(space.encode(s)) for s in moves.single_sensor_sets(space, CATALOG)[:4]]
+    storage = study._storage
+    running: list[optuna.Trial] = []
+    n_out_of_order = 0
+    listing = study.get_trials
+
+    def out_of_order(deepcopy: bool = True, states: Any = None) -> list[optuna.trial.FrozenTrial]:
+        trials = listing(deepcopy=deepcopy, states=states)
+        return [trials[i] for i in rng.permutation(len(trials))]
+
+    if shuffled:
+        study.get_trials = out_of_order  # type: ignore[method-assign]
+
+    def check() -> None:
+        trials = listing(deepcopy=False)
+        numbers = [t.number for t in trials]
+        for exclude in {-1, *(int(rng.choice(numbers)) for _ in range(2) if numbers)}:
+            kept, fresh = sampler._read(study, space, exclude_trial=exclude), _read_from_scratch(trials, space, exclude)
+            assert kept == fresh
+            # the order of values decides which of two identical points the front keeps
+            assert list(kept.values) == list(fresh.values)
+        for key in [s.key for s in pool] + ["nowhere"]:
+            number = int(rng.choice(numbers)) if numbers else -1
+            assert sampler._rival(study, space, key, number) == _rival_from_scratch(trials, key, number)
+
+    for _ in range(70):
+        if running and (len(running) >= 5 or rng.random() < 0.45):
+            trial = running.pop(int(rng.integers(len(running))))
+            n_out_of_order += any(t.number < trial.number for t in running)
+            s = space.decode(trial.params) if len(trial.params) == len(space.distributions()) else None
+            other = str(rng.choice([p.key for p in pool]))
+            key = other if s is None or rng.random() < 0.15 else s.key
+            if s is not None or rng.random() < 0.5:
+                trial.set_user_attr(search.ATTR_KEY, key)
+            mre = float(rng.choice([1.0, 2.0, 3.0]))
+            trial.set_user_attr("mre", mre if rng.random() < 0.9 else None)
+            trial.set_user_attr(search.ATTR_FEASIBLE, bool(rng.random() < 0.85))
+            if rng.random() < 0.2:
+                trial.set_constraint("budget", float(rng.choice([-1.0, 1.0])))
+            fate = rng.random()
+            if fate < 0.1:
+                study.tell(trial, state=optuna.trial.TrialState.FAIL)
+            elif fate < 0.15:
+                study.tell(trial, state=optuna.trial.TrialState.PRUNED)
+            else:
+                study.tell(trial, [s.cost(CATALOG) if s is not None else 1.0, mre])
+        else:
+            if rng.random() < 0.5:
+                study.enqueue_trial(space.encode(pool[int(rng.integers(len(pool)))]))
+            if rng.random() < 0.1:  # one left waiting: its parameters are not set yet
+                study.enqueue_trial(space.encode(pool[0]))
+            trial = study.ask()
+            if rng.random() < 0.8:  # the proposal is written before the parameters (and may differ)
+                storage.set_trial_system_attr(trial._trial_id, moves.PROPOSAL_ATTR, str(rng.choice([p.key for p in pool])))
+            if rng.random() < 0.9:
+                space.suggest(trial)
+            running.append(trial)
+        check()
+    assert n_out_of_order > 5, "the scenario must finish trials out of order"
 
 
 def test_space_is_read_from_the_trials_when_not_given() -> None:

@@ -251,6 +251,28 @@ def test_undefined_error_is_a_failed_trial_with_its_attributes() -> None:
     assert list(table["state"]) == ["FAIL", "FAIL"] and not table["feasible"].any()
 
 
+@pytest.mark.parametrize("responses", [{"crown": ["A1"]}, {"crown": ["LE2"]}])
+def test_record_returns_the_finished_trial_as_stored(responses: dict) -> None:
+    space = search.SearchSpace.from_config(small_config().space)
+    objective = search.Objective(Scorer(), space, CATALOG)
+    study = optuna.create_study(directions=["minimize", "minimize"])
+    study.enqueue_trial(space.encode(SensorSet.from_responses(responses)))
+    trial = study.ask()
+    answer, attrs = objective.resolve(space.suggest(trial), trial.number, None)
+    frozen = objective.record(trial, answer, attrs)
+    stored = study.get_trials()[0]
+    assert frozen.state == stored.state == (optuna.trial.TrialState.COMPLETE if answer.values else optuna.trial.TrialState.FAIL)
+    assert frozen.values == stored.values and frozen.user_attrs == stored.user_attrs
+    assert frozen.user_attrs["config_key"] == SensorSet.from_responses(responses).key
+
+
+def test_clean_makes_results_json_safe() -> None:
+    raw = {1: [1.5, float("nan"), np.float64(2.0), np.float32(math.inf), np.int64(3), 4, True, np.bool_(False), ("x", None)], "d": {"e": -math.inf}}
+    clean = search._clean(raw)
+    assert clean == {"1": [1.5, None, 2.0, None, 3, 4, True, False, ["x", None]], "d": {"e": None}}
+    assert [type(v) for v in clean["1"][:8]] == [float, type(None), float, type(None), int, int, bool, bool]
+
+
 def test_resume_runs_only_the_missing_trials_and_primes_the_cache(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 's.db'}"
     config = small_config(n_trials=8)
