@@ -562,7 +562,9 @@ def _eig_layer(
     per ridge would cost each time.  The weights are ``U diag(λ/(λ² + r)) Uᵀ (t − b1)``.
     """
     q, m = T.shape
-    lam, U = scipy.linalg.eigh(K, check_finite=False, driver="evd")
+    # numpy's eigh is LAPACK's divide-and-conquer driver (syevd) too, and unlike scipy's
+    # wrapper it releases the GIL, so the inner loop's fits can run in threads side by side.
+    lam, U = np.linalg.eigh(K)
     l2 = lam * lam
     u1 = U.sum(axis=0)  # Uᵀ 1
     ut = U.T @ T  # (Q, m)
