@@ -584,6 +584,9 @@ def bootstrap_mre(
     alpha = 0.5 * (1.0 - level)
 
     def interval(samples: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        if not np.isnan(samples).any():  # the usual case; nanquantile costs ten times more
+            lo, hi = np.quantile(samples, [alpha, 1.0 - alpha], axis=0)
+            return lo, hi
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns stay NaN
             lo = np.nanquantile(samples, alpha, axis=0)
