@@ -18,6 +18,19 @@ sensor catalog and :class:`EvaluatorSettings`.  :meth:`Evaluator.evaluate` then
 3. **fits** one estimator per target force (the paper trains separate networks)
    on every train/test split and scores the test predictions with
    :func:`placement.metrics.force_metrics`; metrics are averaged over splits.
+   The fits of one set are independent and run side by side in
+   ``settings.threads`` threads (:mod:`placement.fitting`).
+
+Search pool and validation block
+--------------------------------
+With ``validation_fraction > 0`` the conditions are split once
+(:func:`placement.designs.validation_block`, the validation stream) into the
+search pool, which every split, fit and usable-feature test reads, and the
+validation block, which only the final refit of each target on the whole pool
+is scored on (``mre_validation`` with a bootstrap interval over validation
+conditions).  The pool score ``mre`` comes with ``mre_pool_sd`` (its spread over
+folds) and ``mre_pool_lo``/``mre_pool_hi``, the range it predicts for the
+validated error (:meth:`Evaluator._pool_interval`).
 
 Measurement model
 -----------------
