@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import multiprocessing as mp
+import sys
 import warnings
 from pathlib import Path
 
@@ -23,10 +25,17 @@ def study():
     return config, smap
 
 
+#: Where the child is forked; elsewhere the figures are drawn at collect time (tested below too).
+forks = pytest.mark.skipif(
+    not (sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()), reason="figures are forked ahead on Linux only"
+)
+
+
 def _names(folder: Path) -> list[str]:
     return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
 
 
+@forks
 def test_child_draws_what_the_report_would(study, tmp_path: Path):
     config, smap = study
     here = tmp_path / "here"
@@ -45,6 +54,7 @@ def test_child_draws_what_the_report_would(study, tmp_path: Path):
     assert not folder.exists()  # its temporary folder is gone
 
 
+@forks
 def test_a_killed_child_is_replaced_by_drawing_in_process(study, tmp_path: Path):
     config, smap = study
     early = EarlyFigures(config, smap, None)
@@ -56,6 +66,7 @@ def test_a_killed_child_is_replaced_by_drawing_in_process(study, tmp_path: Path)
     assert early._folder is None
 
 
+@forks
 def test_leaving_early_stops_the_child_and_cleans_up(study):
     config, smap = study
     with pytest.raises(KeyboardInterrupt):
@@ -74,3 +85,12 @@ def test_no_figures_no_child(study, tmp_path: Path):
         assert early._process is None
         early.collect(tmp_path, [])
     assert _names(tmp_path) == []
+
+
+def test_debug_draws_in_process(study, tmp_path: Path):
+    """With --debug a figure's error must surface, so nothing is drawn ahead."""
+    config, smap = study
+    with EarlyFigures(config, smap, None, debug=True) as early:
+        assert early._process is None
+        early.collect(tmp_path, [], debug=True)
+    assert "sensitivity_S.png" in _names(tmp_path)
