@@ -248,7 +248,9 @@ def test_an_interrupted_two_worker_run_counts_its_lost_trial_apart(tmp_path: Pat
 
     out = tmp_path / "out"
     path = study_file(tmp_path, "intr", n_trials=16)
-    env = {**os.environ, search.TRIAL_DELAY_ENV: "0.4", "PYTHONPATH": str(ROOT)}
+    # Slow trials leave seconds between the 4th finished trial and the end of the search,
+    # so the interrupt lands mid-search even on a loaded machine.
+    env = {**os.environ, search.TRIAL_DELAY_ENV: "1.0", "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(
         [sys.executable, "-m", "placement.run", str(path), "--out", str(out), "--workers", "2", "--no-progress", "--quiet"],
         cwd=ROOT,
@@ -264,6 +266,7 @@ def test_an_interrupted_two_worker_run_counts_its_lost_trial_apart(tmp_path: Pat
                 if sum(t.state.is_finished() for t in trials) >= 4 and any(t.state == optuna.trial.TrialState.RUNNING for t in trials):
                     break
             time.sleep(0.05)
+        assert proc.poll() is None, "the run ended before it could be interrupted"
         proc.send_signal(signal.SIGINT)
         err = proc.communicate(timeout=60)[1]
     finally:
