@@ -905,6 +905,7 @@ def main_full(argv: list[str] | None = None) -> int:
     p.add_argument("--checkpoints", type=int, nargs="+", default=[100, 200, 400, 600], help="evaluation counts of the curve table")
     p.add_argument("--cache-dir", type=Path, default=None, help="folder of the evaluation table and runs (default: the temp folder)")
     p.add_argument("--report-only", action="store_true", help="score the cached runs only, run nothing new")
+    p.add_argument("--fronts", action="store_true", help="also list the best-known front and the ceiling's (pool-chosen) front")
     p.add_argument("--quick", action="store_true", help="2 seeds, budget 60, greedy cap 120, checkpoints 30 60 (for the test suite)")
     args = p.parse_args(argv)
     if args.quick:
@@ -944,6 +945,16 @@ def main_full(argv: list[str] | None = None) -> int:
     # perfect search over these sets could report.
     ceiling = run_metrics(list(rows), rows, len(rows), ref)["hv"] / hv_star * 100
     print(f"ceiling: the front chosen on the pool MRE from all {len(rows)} evaluated sets reaches {ceiling:.2f} % of the best-known\n")
+    if args.fronts:
+        keys = list(rows)
+        pts = np.array([[rows[k]["cost"], rows[k]["mre"], rows[k]["mre_validation"]] for k in keys], dtype=float)
+        ok = np.isfinite(pts).all(axis=1)
+        for title, cols in (("best-known (chosen on validated MRE)", [0, 2]), ("ceiling (chosen on pool MRE)", [0, 1])):
+            idx = np.flatnonzero(ok)[non_dominated(pts[ok][:, cols])]
+            print(f"{title}:")
+            for i in idx[np.argsort(pts[idx, 0], kind="stable")]:
+                print(f"  {pts[i, 0]:>6.0f} €  pool {pts[i, 1]:8.3f} %  validated {pts[i, 2]:8.3f} %  {keys[i]}")
+        print()
     head = (f"{'method':<11}{'runs':>5}{'evals':>14}{'wall s':>14}{'log-HV % of best':>22}"
             + "".join(f"{f'best ≤{c:g} €':>15}" for c in COST_CAPS) + f"{'front ≤50 €':>13}")
     print(head)

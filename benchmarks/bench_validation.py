@@ -59,7 +59,6 @@ SCHEMES: dict[str, dict] = {
     "kfold3": {"split": "kfold", "n_folds": 3, "n_repeats": 1},
     "kfold5": {"split": "kfold", "n_folds": 5, "n_repeats": 1},
     "kfold5x2": {"split": "kfold", "n_folds": 5, "n_repeats": 2},
-    "kfold5_random": {"split": "kfold", "n_folds": 5, "n_repeats": 1},
     "kfold10": {"split": "kfold", "n_folds": 10, "n_repeats": 1},
 }
 
@@ -104,13 +103,32 @@ def run_scheme(study: str, scheme: str, trials: int, seed: int | None = None) ->
     }
 
 
+def largest_forces(study: str, seed: int) -> str:
+    """Where the largest force of each target lies: in the validation block or the pool (N).
+
+    The block is the study's own (the evaluator the study builds, with the seed's
+    validation stream); a block holding the largest forces asks the networks to
+    extrapolate, which no pool split does.
+    """
+    from placement.pipeline import build_evaluator, load_data
+
+    config = load_config(study)
+    config = config.model_copy(update={"seed": seed, "sensitivity": config.sensitivity.model_copy(update={"selection": "none"})})
+    ev = build_evaluator(config, load_data(config)[0], None)
+    forces = ev.signals.forces
+    return ", ".join(
+        f"|{t}| max {np.abs(forces[t].to_numpy()[ev.validation]).max():,.0f} N in the block, {np.abs(forces[t].to_numpy()[ev.pool]).max():,.0f} N in the pool"
+        for t in config.targets
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--study", default="studies/default.yaml")
     parser.add_argument("--trials", type=int, default=600)
     parser.add_argument("--schemes", nargs="+", default=["holdout", "kfold3", "kfold5"], choices=list(SCHEMES))
     parser.add_argument("--fronts", action="store_true", help="also print each scheme's front")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="study seeds (each draws its own design, block and noise); default the study's")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="study seeds (each draws its own design, block and noise); default 0-4")
     args = parser.parse_args(argv)
     import optuna
 
@@ -139,6 +157,9 @@ def main(argv: list[str] | None = None) -> int:
     print("\nper seed, validated inside the pool score's range (front sets):")
     for r in rows:
         print(f"  {r['scheme']}: " + ", ".join(f"seed {sd} {100 * w:.0f} % ({n})" for sd, n, w in r["per_seed"]))
+    print("\nper seed, the largest forces:")
+    for seed in seeds:
+        print(f"  seed {seed}: {largest_forces(args.study, seed)}")
     if args.fronts:
         for r in rows:
             print(f"\n## {r['scheme']}\n")

@@ -165,9 +165,9 @@ class EvaluatorSettings:
     threads : int
         Estimator fits run side by side (:class:`placement.fitting.FitPool`):
         the fits of one set (every target and pool split, and the validation
-        refit) are independent, so on a 2-core machine two threads nearly halve
-        a new set's time; the numbers do not change.  Default 1; a study uses
-        its cores (``evaluation.threads: auto``).
+        refit) are independent and release the GIL in LAPACK, so they overlap;
+        prediction and scoring stay in the calling thread.  The numbers do not
+        change.  Default 1; a study uses its cores (``evaluation.threads: auto``).
     blas_threads : int or None
         BLAS/LAPACK threads while fitting (``threadpoolctl``); default 1, because the
         inner loop's matrices (~200 × 200) lose to threading overhead, most of all on
@@ -695,7 +695,7 @@ class Evaluator:
 
     # ------------------------------------------------------------------- fit
     def _score(
-        self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter, key: Any = None
+        self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter, key: Any
     ) -> tuple[dict[str, float], tuple[np.ndarray, np.ndarray]]:
         """Metrics of target ``j`` on its columns, averaged over the pool's splits.
 
@@ -980,7 +980,7 @@ class Evaluator:
         chosen: dict[str, np.ndarray],
         metrics: dict[str, float],
         counts: Counter,
-    ) -> np.ndarray:
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Per target, the (cached) fit scores into ``metrics``; warnings into ``counts``.
 
         Returns the per-split MRE, shape (n_targets, n_splits), and the pool's

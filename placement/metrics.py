@@ -584,7 +584,7 @@ def bootstrap_mre(
     alpha = 0.5 * (1.0 - level)
 
     def interval(samples: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        if not np.isnan(samples).any():  # the usual case; nanquantile costs ten times more
+        if not np.isnan(samples).any():  # the usual case, and np.nanquantile is much slower than np.quantile
             lo, hi = np.quantile(samples, [alpha, 1.0 - alpha], axis=0)
             return lo, hi
         with warnings.catch_warnings():

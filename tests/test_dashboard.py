@@ -26,8 +26,7 @@ from typing import Any, Iterator
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import missing_service
-import yaml
+from conftest import missing_service, tiny_study
 
 from placement.run import main
 
@@ -58,18 +57,6 @@ def _require(tool: str | None, what: str) -> None:
         missing_service(f"{what} is not installed ({_INSTALL[what]})")
 
 
-def _study(folder: Path, name: str, *, budget: float | None) -> Path:
-    spec = yaml.safe_load((ROOT / "studies" / "tiny.yaml").read_text())
-    spec["name"] = name
-    spec["search"]["n_trials"] = 16
-    if budget is not None:
-        spec["search"]["budget"] = budget
-    spec["report"] = {"figures": False, "signals": False}
-    path = folder / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(spec))
-    return path
-
-
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -92,7 +79,7 @@ def finished(tmp_path_factory) -> dict[str, Any]:
         out = folder / name
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
-            status = main([str(_study(folder, name, budget=budget)), "--out", str(out), "--storage", f"sqlite:///{db}", "--no-progress", "--quiet"])
+            status = main([str(tiny_study(folder, name, n_trials=16, budget=budget)), "--out", str(out), "--storage", f"sqlite:///{db}", "--no-progress", "--quiet"])
         assert status == 0, buf.getvalue()
         outs[name] = out
     return {"db": db, "outs": outs, "folder": folder}
@@ -246,7 +233,7 @@ def test_the_default_journal_storage_opens_in_the_dashboard(tmp_path: Path) -> N
     out = tmp_path / "journal_out"
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
-        status = main([str(_study(tmp_path, "dash_journal", budget=BUDGET)), "--out", str(out), "--no-progress", "--quiet"])
+        status = main([str(tiny_study(tmp_path, "dash_journal", n_trials=16, budget=BUDGET)), "--out", str(out), "--no-progress", "--quiet"])
     assert status == 0, buf.getvalue()
     journal = out / "study.journal"
     assert journal.is_file() and f"dashboard: optuna-dashboard {journal.resolve()}" in buf.getvalue()

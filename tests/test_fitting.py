@@ -81,7 +81,13 @@ def test_evaluator_with_threads_gives_identical_results():
         for k, v in a.metrics.items():
             assert v == b.metrics[k] or (np.isnan(v) and np.isnan(b.metrics[k])), (s.key, k)
         assert a.warnings == b.warnings, s.key
-    assert not two._prefitted  # nothing left waiting
+    # A new set's fits are made in one batch ahead: none is refitted one by one afterwards
+    # (which is what a mismatch between the ahead-of-time and the cache keys would do).
+    batches: list[int] = []
+    fit_many = two._fitter.fit_many
+    two._fitter.fit_many = lambda template, jobs: batches.append(len(jobs)) or fit_many(template, jobs)
+    two.evaluate(SensorSet.from_responses({"crown": ["A1", "A3"], "rim_l": ["U2"]}))
+    assert batches[0] > 1 and not any(batches[1:]), batches
 
 
 def test_threads_setting_is_checked():
