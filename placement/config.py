@@ -436,6 +436,10 @@ class EvaluationConfig(_Model):
     validation_fraction: float = Field(0.2, ge=0.0, lt=0.9)
     n_bootstrap: int = Field(2000, ge=100, le=100_000)
     confidence: float = Field(0.95, ge=0.5, lt=1.0)
+    #: ``pool``: the folds' held-out predictions come from the pool network with each
+    #: fold's targets withheld, in closed form from the one pool fit; ``refit``: a
+    #: network fitted from scratch per fold (see ``EvaluatorSettings.fold_models``).
+    fold_models: Literal["pool", "refit"] = "pool"
     #: Fits of one set run side by side in this many threads; ``auto``: the cores
     #: this process may use, shared among the study's worker processes.
     threads: Union[Literal["auto"], Annotated[int, Field(ge=1, le=64)]] = "auto"

@@ -318,6 +318,7 @@ class _Network:
     ridge: float = 0.0
     ridge_grid: NDArray[np.float64] | None = None  # ridges tried ("auto")
     ridge_loo: NDArray[np.float64] | None = None  # their LOO MSE
+    fold_resid: list[NDArray[np.float64]] | None = None  # per held-out fold (|B|, m), scaled units
 
 
 @dataclass(frozen=True)
@@ -524,8 +525,13 @@ def _dense_press(A: NDArray[np.float64], T: NDArray[np.float64], ridges: NDArray
 
 
 def _eig_layer(
-    K: NDArray[np.float64], T: NDArray[np.float64], ridges: NDArray[np.float64], *, want_loo: bool
-) -> tuple[int, NDArray[np.float64], NDArray[np.float64], float, NDArray[np.float64]]:
+    K: NDArray[np.float64],
+    T: NDArray[np.float64],
+    ridges: NDArray[np.float64],
+    *,
+    want_loo: bool,
+    folds: Sequence[NDArray[np.intp]] | None = None,
+) -> tuple[int, NDArray[np.float64], NDArray[np.float64], float, NDArray[np.float64], list[NDArray[np.float64]] | None]:
     """Ridge output layer of the exact network (a neuron at every sample) by one eigendecomposition.
 
     Parameters
@@ -538,6 +544,10 @@ def _eig_layer(
         Penalties (> 0) on the squared output weights; the bias is not penalised.
     want_loo : bool
         Compute the closed-form LOO MSE of every ridge and solve at the smallest.
+    folds : sequence of int arrays, optional
+        Disjoint blocks of training rows: also return, at the solved ridge, the
+        residual of each block when its targets are withheld from the layer
+        (the same centres, spread and ridge), without refitting.
 
     Returns
     -------
@@ -550,6 +560,10 @@ def _eig_layer(
         Training MSE of the solved layer.
     loo_mse : ndarray, shape (n_ridges,)
         NaN without ``want_loo``.
+    fold_resid : list of ndarray or None
+        Per block ``B`` of ``folds``, shape (|B|, m): ``t_B`` minus the prediction
+        of the layer fitted on the other rows; NaN where the block's system is
+        singular.  None without ``folds``.
 
     Notes
     -----
@@ -560,6 +574,13 @@ def _eig_layer(
     ``(t − Ht)_i / (1 − h_ii)`` of every ridge costs a few (Q × Q) × (Q × n_ridges)
     products after the one ``O(Q³)`` eigendecomposition, which a Cholesky or SVD
     per ridge would cost each time.  The weights are ``U diag(λ/(λ² + r)) Uᵀ (t − b1)``.
+
+    The layer is a penalised least-squares fit with a fixed design ``[1, K]`` and
+    penalty, so withholding the targets of a block ``B`` of rows changes its
+    residuals exactly to ``(M_BB)⁻¹ (M t)_B`` with ``M = I − H`` (the
+    leave-block-out form of the PRESS identity; An, Liu & Venkatesh 2007).
+    ``M_BB = U_B diag(g) U_Bᵀ − (S1)_B (S1)_Bᵀ / 1ᵀS1`` costs
+    ``O(|B|² Q)``, so k-fold residuals come from the same decomposition.
     """
     q, m = T.shape
     # numpy's eigh is LAPACK's divide-and-conquer driver (syevd) too, and unlike scipy's
@@ -591,7 +612,30 @@ def _eig_layer(
     coef = ut - np.outer(u1, bias)
     W = U @ ((lam / (l2 + r))[:, None] * coef)
     resid = U @ (g[:, None] * coef)
-    return best, bias, W, float(np.mean(resid * resid)), press
+    fold_resid = None if folds is None else _block_residuals(U, g, u1, resid, folds)
+    return best, bias, W, float(np.mean(resid * resid)), press, fold_resid
+
+
+def _block_residuals(
+    U: NDArray[np.float64],
+    g: NDArray[np.float64],
+    u1: NDArray[np.float64],
+    resid: NDArray[np.float64],
+    folds: Sequence[NDArray[np.intp]],
+) -> list[NDArray[np.float64]]:
+    """Held-out residuals ``(M_BB)⁻¹ (M t)_B`` of each block (see :func:`_eig_layer`)."""
+    S1 = U @ (g * u1)
+    c = float((u1 * u1) @ g)
+    out = []
+    for B in folds:
+        UB = U[B]
+        MBB = (UB * g) @ UB.T - np.outer(S1[B] / c, S1[B])
+        try:
+            e = np.linalg.solve(MBB, resid[B])
+        except np.linalg.LinAlgError:
+            e = np.full((B.size, resid.shape[1]), math.nan)
+        out.append(e)
+    return out
 
 
 def _forward_select(
@@ -997,6 +1041,58 @@ class RBFNetworkRegressor(RegressorMixin, BaseEstimator):
         -------
         self
         """
+        self._fit(X, y, None)
+        return self
+
+    @property
+    def closed_form_folds(self) -> bool:
+        """Whether :meth:`fit_folds` has a closed form: ``method="exact"`` with a ridge (fixed > 0 or ``"auto"``)."""
+        return self.method == "exact" and (isinstance(self.ridge, str) or float(self.ridge) > 0)
+
+    def fit_folds(self, X: ArrayLike, y: ArrayLike, folds: Sequence[ArrayLike]) -> list[NDArray[np.float64]]:
+        """Fit on all rows, and predict each fold's rows from a layer that never saw their targets.
+
+        The held-out predictions are those of *this* network (its input scaling,
+        centres at every row, spread and ridge) with the fold's targets withheld
+        from the output layer: exactly what refitting the layer on the other rows
+        gives, computed from the one eigendecomposition of the fit
+        (:func:`_eig_layer`).  The hyperparameters are the fit's own, chosen on
+        all rows by LOO; the inputs of a fold are the centres of its own basis
+        functions (they carry no target).  Only for :attr:`closed_form_folds`.
+
+        Parameters
+        ----------
+        X : array_like, shape (n_samples, n_features)
+        y : array_like, shape (n_samples,) or (n_samples, n_outputs)
+        folds : sequence of int arrays
+            Row indices into ``X``, each withheld on its own (folds of several
+            k-fold repeats may overlap; together they need not cover ``X``).
+
+        Returns
+        -------
+        list of ndarray
+            Per fold, shape (len(fold),) or (len(fold), n_outputs) like ``y``: the
+            held-out predictions in target units (NaN where a block is singular).
+
+        Raises
+        ------
+        ConfigError
+            The network has no closed form, or a fold is empty, all rows, repeats a row or leaves the rows.
+        """
+        if not self.closed_form_folds:
+            raise ConfigError(
+                f"fit_folds: needs method='exact' with a ridge > 0 or 'auto' (got method={self.method!r}, ridge={self.ridge!r}); "
+                "refit per fold instead"
+            )
+        n = len(X)
+        blocks = [np.asarray(f, dtype=np.intp).reshape(-1) for f in folds]
+        for i, B in enumerate(blocks):
+            if B.size == 0 or B.size >= n or B.min() < 0 or B.max() >= n or np.unique(B).size != B.size:
+                raise ConfigError(f"fit_folds: fold {i} must hold distinct row indices in [0, {n}), at least one and not all; got {B.size}")
+        return self._fit(X, y, blocks)
+
+    def _fit(self, X: ArrayLike, y: ArrayLike, folds: list[NDArray[np.intp]] | None) -> list[NDArray[np.float64]]:
+        """:meth:`fit`, and with ``folds`` the held-out predictions of :meth:`fit_folds`."""
         params = self._check_params()
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
@@ -1028,7 +1124,7 @@ class RBFNetworkRegressor(RegressorMixin, BaseEstimator):
             spreads = np.array([params.spread])
 
         max_neurons = q if self.max_centers is None else min(int(self.max_centers), q)
-        nets = [self._fit_one(d2, Ts, float(s), max_neurons, params, want_loo=auto or ridge_auto) for s in spreads]
+        nets = [self._fit_one(d2, Ts, float(s), max_neurons, params, want_loo=auto or ridge_auto, folds=folds) for s in spreads]
         if auto:
             loo = np.array([net.loo_mse for net in nets])
             finite = np.isfinite(loo)
@@ -1078,7 +1174,11 @@ class RBFNetworkRegressor(RegressorMixin, BaseEstimator):
         self.intercept_ = float(intercept[0]) if one_d else intercept
         self.mse_path_ = np.asarray(net.mse_path, dtype=np.float64)
         self.stop_reason_ = net.stop_reason
-        return self
+        if folds is None or net.fold_resid is None:
+            return []
+        # Held-out prediction = target − held-out residual, back in target units.
+        preds = [T[B] - e / t_scale for B, e in zip(folds, net.fold_resid)]
+        return [p[:, 0].copy() for p in preds] if one_d else preds
 
     def _fit_one(
         self,
@@ -1089,8 +1189,13 @@ class RBFNetworkRegressor(RegressorMixin, BaseEstimator):
         params: _Params,
         *,
         want_loo: bool,
+        folds: Sequence[NDArray[np.intp]] | None = None,
     ) -> _Network:
-        """Centres and output layer at one spread (the ridge resolved when ``"auto"``)."""
+        """Centres and output layer at one spread (the ridge resolved when ``"auto"``).
+
+        With ``folds`` (only for :attr:`closed_form_folds` networks) the layer also
+        carries each block's held-out residuals.
+        """
         Phi = np.exp(d2 * (-_LN2 / spread**2))
         q = T.shape[0]
         factors = params.ridge_factors
@@ -1102,11 +1207,11 @@ class RBFNetworkRegressor(RegressorMixin, BaseEstimator):
                 bias, W, mse, loo = _dense_layer(Phi, T, 0.0, want_loo=want_loo)
                 return _Network(spread, centers, bias, W, np.array([mse0, mse]), "exact", loo, 0.0)
             ridges = np.array([params.ridge]) if factors is None else factors * float(np.einsum("ij,ij->", Phi, Phi))
-            best, bias, W, mse, press = _eig_layer(Phi, T, ridges, want_loo=want_loo)
+            best, bias, W, mse, press, fold_resid = _eig_layer(Phi, T, ridges, want_loo=want_loo, folds=folds)
             grid = None if factors is None else ridges
             return _Network(
                 spread, centers, bias, W, np.array([mse0, mse]), "exact", float(press[best]), float(ridges[best]),
-                grid, None if factors is None else press,
+                grid, None if factors is None else press, fold_resid,
             )
         # The selection does not depend on the ridge; with "auto" it (and the goal) is unpenalised.
         ridge = 0.0 if factors is not None else params.ridge

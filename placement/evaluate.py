@@ -108,6 +108,7 @@ from .paper import PAPER_FEATURE_KINDS, PAPER_MODELS, PAPER_TABLE5_MRE_PCT  # no
 from .sensors import SensorCatalog, SensorSet, default_catalog, measure
 
 __all__ = [
+    "FOLD_MODELS",
     "EvaluatorSettings",
     "EvaluationResult",
     "Evaluator",
@@ -116,6 +117,8 @@ __all__ = [
 
 _DRIVING_DEFAULT: dict[str, tuple[str, ...]] = {"Fx": ("slip_ratio",), "Fy": ("slip_angle_deg",), "Fz": ("load_N",)}
 _WARNING_CLASSES = ("FeatureWarning", "SensitivityWarning", "MeasurementWarning")
+#: Where the pool score's held-out predictions come from (``EvaluatorSettings.fold_models``).
+FOLD_MODELS = ("pool", "refit")
 #: Noise levels within this factor share one feature extraction (see ``Evaluator._extract``).
 _SD_BAND = 1.25
 
@@ -168,6 +171,16 @@ class EvaluatorSettings:
         refit) are independent and release the GIL in LAPACK, so they overlap;
         prediction and scoring stay in the calling thread.  The numbers do not
         change.  Default 1; a study uses its cores (``evaluation.threads: auto``).
+    fold_models : {"pool", "refit"}
+        Where the pool score's held-out predictions come from.  ``"pool"`` (the
+        default): the network fitted on the whole pool, each fold's targets
+        withheld from its output layer, in closed form from that one fit
+        (:meth:`placement.estimator.RBFNetworkRegressor.fit_folds`: same input
+        scaling, centres, spread and ridge, the ridge chosen by LOO on the pool);
+        the same fit is the validation refit.  ``"refit"``: a network fitted
+        from scratch on each fold's training conditions (its own scaling, spread
+        and ridge), as any other estimator is.  An estimator without a closed
+        form (``newrb``, ``ols``, ridge 0, a prototype) always refits.
     blas_threads : int or None
         BLAS/LAPACK threads while fitting (``threadpoolctl``); default 1, because the
         inner loop's matrices (~200 × 200) lose to threading overhead, most of all on
@@ -207,6 +220,7 @@ class EvaluatorSettings:
     seed: int = 0
     feature_kinds: tuple[str, ...] | None = None
     threads: int = 1
+    fold_models: str = "pool"
     blas_threads: int | None = 1
     validation_fraction: float = 0.0
     validation_seed: int | None = None
@@ -239,6 +253,8 @@ class EvaluatorSettings:
 
         if self.windows not in WINDOW_MODES:
             raise ConfigError(f"evaluator.windows: unknown {self.windows!r}; use one of {list(WINDOW_MODES)} ('estimated' is measurable)")
+        if self.fold_models not in FOLD_MODELS:
+            raise ConfigError(f"evaluation.fold_models: unknown {self.fold_models!r}; use one of {list(FOLD_MODELS)}")
         if self.split not in ("holdout", "kfold"):
             raise ConfigError(f"evaluator.split: unknown {self.split!r}; use 'holdout' or 'kfold'")
         if not (0.0 < float(self.test_fraction) < 1.0):
@@ -439,6 +455,11 @@ class Evaluator:
         block = self._val.size or max(1, int(np.median([test.size for _, test in self._splits])))
         self._pool_boot = predictive_weights(n, block, s.n_bootstrap, np.random.SeedSequence([self._validation_seed(), 3]))
         self._estimator = self._make_estimator(estimator)
+        # Closed-form folds: each split's test rows as positions in the pool, for fit_folds.
+        self._closed_form = s.fold_models == "pool" and bool(getattr(self._estimator, "closed_form_folds", False))
+        where = np.full(len(signals), -1, dtype=np.intp)
+        where[self._pool] = np.arange(n)
+        self._pool_folds = [where[test] for _, test in self._splits]
         self._scores = self._make_scores(indices)
         self._geometry = self._make_geometry()
         self._spin = self._geometry["spin_rad_s"].to_numpy(dtype=float)
@@ -452,7 +473,8 @@ class Evaluator:
         self._pool_models: dict[tuple[str, tuple[tuple[str, int], ...]], BaseEstimator] = {}
         self._fitter = FitPool(s.threads)
         # Fits made ahead, side by side, for the set being evaluated: (fit key, split index or "pool").
-        self._prefitted: dict[tuple[Any, Any], tuple[BaseEstimator, list[warnings.WarningMessage]]] = {}
+        # Values: (model, warnings) per split or pool; (model, held-out predictions, warnings) for "folds".
+        self._prefitted: dict[tuple[Any, Any], Any] = {}
         self._blas: Any = None
         if s.blas_threads is not None:
             from threadpoolctl import ThreadpoolController
@@ -537,6 +559,11 @@ class Evaluator:
     def validation(self) -> np.ndarray:
         """Row indices of the validation block (empty without one)."""
         return self._val.copy()
+
+    @property
+    def closed_form(self) -> bool:
+        """Whether the pool score's folds come from the pool fit in closed form (``fold_models``)."""
+        return self._closed_form
 
     @property
     def n_cached(self) -> int:
@@ -716,15 +743,9 @@ class Evaluator:
         # Out-of-fold relative errors per condition (summed over the splits that test it).
         oof_sum = np.zeros(y.size)
         oof_n = np.zeros(y.size)
-        fits = [self._prefitted.pop((key, i), None) for i in range(len(self._splits))]
-        missing = [i for i, f in enumerate(fits) if f is None]
-        for i, f in zip(missing, self._fitter.fit_many(self._estimator, [(Xc[self._splits[i][0]], y[self._splits[i][0]]) for i in missing])):
-            fits[i] = f
         with warnings.catch_warnings(record=True) as record:
             warnings.simplefilter("always")
-            for (model, fit_warnings), (train, test) in zip(fits, self._splits):
-                record.extend(fit_warnings)
-                pred = np.asarray(model.predict(Xc[test]), dtype=float).reshape(-1)
+            for pred, (train, test) in zip(self._held_out(Xc, y, key, record), self._splits):
                 rows.append(force_metrics(y[test], pred, reference=y[train], threshold=self.settings.mre_threshold))
                 rel = relative_errors(y[test], pred, reference=y[train], threshold=self.settings.mre_threshold)[:, 0]
                 counted = ~np.isnan(rel)
@@ -736,6 +757,31 @@ class Evaluator:
         with np.errstate(invalid="ignore"):
             oof = np.where(oof_n > 0, oof_sum / np.maximum(oof_n, 1.0), np.nan)[self._pool]
         return {m: float(np.mean([float(r[m]) for r in rows])) for m in METRIC_NAMES}, (per_split, oof)
+
+    def _held_out(self, Xc: np.ndarray, y: np.ndarray, key: Any, record: list) -> list[np.ndarray]:
+        """Each split's test predictions, and the fits' warnings into ``record``.
+
+        Closed form (``fold_models="pool"``): one pool fit by ``fit_folds``, which
+        is also kept as the validation refit; otherwise one fit per split.  Fits
+        made ahead by :meth:`_prefit` are used where there.
+        """
+        if self._closed_form:
+            made = self._prefitted.pop((key, "folds"), None)
+            if made is None:
+                made = self._fitter.fit_folds_many(self._estimator, [(Xc[self._pool], y[self._pool], self._pool_folds)])[0]
+            model, preds, fit_warnings = made
+            record.extend(fit_warnings)
+            self._pool_models[key] = model
+            return [np.asarray(p, dtype=float).reshape(-1) for p in preds]
+        fits = [self._prefitted.pop((key, i), None) for i in range(len(self._splits))]
+        missing = [i for i, f in enumerate(fits) if f is None]
+        for i, f in zip(missing, self._fitter.fit_many(self._estimator, [(Xc[self._splits[i][0]], y[self._splits[i][0]]) for i in missing])):
+            fits[i] = f
+        out = []
+        for (model, fit_warnings), (_, test) in zip(fits, self._splits):
+            record.extend(fit_warnings)
+            out.append(np.asarray(model.predict(Xc[test]), dtype=float).reshape(-1))
+        return out
 
     def _validate_target(
         self, X: np.ndarray, columns: np.ndarray, j: int, counts: Counter, tags: tuple[tuple[str, int], ...]
@@ -943,6 +989,11 @@ class Evaluator:
                 continue
             key = (t, tuple(tags[i] for i in cols))
             Xc, y = X[:, cols], self._y[:, j]
+            if self._closed_form:
+                if key not in self._fits:
+                    jobs.append((Xc[self._pool], y[self._pool], self._pool_folds))
+                    slots.append((key, "folds"))
+                continue
             if key not in self._fits:
                 for i, (train, _) in enumerate(self._splits):
                     jobs.append((Xc[train], y[train]))
@@ -951,7 +1002,8 @@ class Evaluator:
                 jobs.append((Xc[self._pool], y[self._pool]))
                 slots.append((key, "pool"))
         if len(jobs) > 1:
-            self._prefitted.update(zip(slots, self._fitter.fit_many(self._estimator, jobs)))
+            fit = self._fitter.fit_folds_many if self._closed_form else self._fitter.fit_many
+            self._prefitted.update(zip(slots, fit(self._estimator, jobs)))
 
     def _blas_limit(self) -> Any:
         """Context limiting BLAS to ``settings.blas_threads`` (a no-op with None)."""

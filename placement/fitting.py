@@ -50,6 +50,20 @@ def _fit_job(job: tuple[BaseEstimator, np.ndarray, np.ndarray]) -> tuple[BaseEst
     return model, record
 
 
+def _fit_folds_job(
+    job: tuple[BaseEstimator, np.ndarray, np.ndarray, Sequence[np.ndarray]],
+) -> tuple[BaseEstimator, list[np.ndarray], list[warnings.WarningMessage]]:
+    template, X, y, folds = job
+    record: list[warnings.WarningMessage] = []
+    _SINK.record = record
+    try:
+        model = clone(template)
+        preds = model.fit_folds(X, y, folds)
+    finally:
+        _SINK.record = None
+    return model, preds, record
+
+
 class FitPool:
     """Fits estimators in up to ``threads`` threads of this process.
 
@@ -92,7 +106,26 @@ class FitPool:
         list of (estimator, list of warnings.WarningMessage)
             In the order of ``jobs``.
         """
-        work = [(template, X, y) for X, y in jobs]
+        return self._run(_fit_job, [(template, X, y) for X, y in jobs])
+
+    def fit_folds_many(
+        self, template: BaseEstimator, jobs: Sequence[tuple[np.ndarray, np.ndarray, Sequence[np.ndarray]]]
+    ) -> list[tuple[BaseEstimator, list[np.ndarray], list[warnings.WarningMessage]]]:
+        """Per ``(X, y, folds)`` job, a clone of ``template`` fitted by ``fit_folds``.
+
+        ``template`` must offer ``fit_folds`` (e.g.
+        :meth:`placement.estimator.RBFNetworkRegressor.fit_folds`): one fit on
+        all rows that also predicts each fold from a layer blind to its targets.
+
+        Returns
+        -------
+        list of (estimator, held-out predictions per fold, warnings)
+            In the order of ``jobs``.
+        """
+        return self._run(_fit_folds_job, [(template, X, y, folds) for X, y, folds in jobs])
+
+    def _run(self, fn: Any, work: list[Any]) -> list[Any]:
+        """``fn`` over ``work`` in the pool, each job's warnings routed to its own record."""
         stray: list[warnings.WarningMessage] = []
 
         def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
@@ -103,7 +136,7 @@ class FitPool:
         with warnings.catch_warnings():
             warnings.simplefilter("always")
             warnings.showwarning = show
-            out = list(pool.map(_fit_job, work)) if pool is not None else [_fit_job(j) for j in work]
+            out = list(pool.map(fn, work)) if pool is not None else [fn(j) for j in work]
         for w in stray:  # raised outside any fit (another thread of the process): passed on
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         return out

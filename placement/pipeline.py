@@ -179,19 +179,21 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
         n_bootstrap=e.n_bootstrap,
         confidence=e.confidence,
         threads=evaluation_threads(config, workers),
+        fold_models=e.fold_models,
         windows=config.features.windows,
     )
     return Evaluator(signals, config.catalog(), settings, indices=indices)
 
 
-def _pool_scheme(config: StudyConfig) -> str:
-    """How the search scores a set inside the pool, in words."""
+def _pool_scheme(config: StudyConfig, closed_form: bool) -> str:
+    """How the search scores a set inside the pool, in words (``closed_form``: the folds are the pool network's)."""
     e = config.evaluation
     if e.split == "kfold":
         text = f"{e.n_folds}-fold cross-validation"
     else:
         text = f"{round(100 * e.test_fraction)} % hold-out"
-    return text + (f", {e.n_repeats} repeats" if e.n_repeats > 1 else "")
+    text += f", {e.n_repeats} repeats" if e.n_repeats > 1 else ""
+    return text + (" of the pool network, each fold's targets withheld (closed form)" if closed_form else ", refitted per fold")
 
 
 def run_study(
@@ -312,7 +314,7 @@ def run_study(
             validation = {
                 "n_pool": int(evaluator.pool.size),
                 "n_validation": int(evaluator.validation.size),
-                "scheme": _pool_scheme(config),
+                "scheme": _pool_scheme(config, evaluator.closed_form),
                 "n_bootstrap": int(config.evaluation.n_bootstrap),
                 "confidence": float(config.evaluation.confidence),
             }

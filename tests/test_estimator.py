@@ -608,7 +608,7 @@ def test_exact_fixed_ridge_eig_route_equals_the_svd_route() -> None:
     K = gaussian_basis(X, X, 0.9)
     T = np.asarray(y)
     for ridge in (1e-6, 1e-2, 3.0):
-        _, b1, W1, mse1, loo1 = _eig_layer(K, T, np.array([ridge]), want_loo=True)
+        _, b1, W1, mse1, loo1, _ = _eig_layer(K, T, np.array([ridge]), want_loo=True)
         b2, W2, mse2, loo2 = _dense_layer(K, T, ridge, want_loo=True)
         np.testing.assert_allclose(K @ W1 + b1, K @ W2 + b2, rtol=1e-8, atol=1e-9)
         assert mse1 == pytest.approx(mse2, rel=1e-8) and loo1[0] == pytest.approx(loo2, rel=1e-7)
@@ -636,3 +636,66 @@ def test_study_default_is_accurate_where_the_papers_spread_is_not() -> None:
     assert default < 0.35 * rel_rmse(RBFNetworkRegressor(spread=0.85))
     assert default < rel_rmse(RBFNetworkRegressor(spread="auto"))
     assert default < rel_rmse(LinearRegression())
+
+
+def _withheld_layer_reference(net: RBFNetworkRegressor, X: np.ndarray, y: np.ndarray, fold: np.ndarray) -> np.ndarray:
+    """The fitted network's layer refitted without ``fold``'s targets, by augmented least squares.
+
+    Same input scaling, centres (every row), spread and ridge as ``net``; the bias
+    unpenalised: ``min ‖t_T − b − Φ_T w‖² + r ‖w‖²`` over the other rows ``T``.
+    """
+    Phi = net.transform_basis(X)
+    q = len(X)
+    T = y * net.target_scale_ + net.target_offset_
+    train = np.setdiff1d(np.arange(q), fold)
+    A = np.vstack([
+        np.hstack([np.ones((train.size, 1)), Phi[train]]),
+        np.hstack([np.zeros((q, 1)), math.sqrt(net.ridge_) * np.eye(q)]),
+    ])
+    sol = np.linalg.lstsq(A, np.concatenate([T[train], np.zeros(q)]), rcond=None)[0]
+    return (sol[0] + Phi[fold] @ sol[1:] - net.target_offset_) / net.target_scale_
+
+
+@pytest.mark.parametrize("params", [STUDY_DEFAULT, {"method": "exact", "spread": 1.5, "ridge": 1e-3}, {"method": "exact", "spread": "auto", "ridge": "auto"}])
+def test_fit_folds_equals_refitting_the_layer_without_each_fold(params: dict) -> None:
+    """Closed-form held-out predictions = the same network's layer refitted on the other rows."""
+    rng = np.random.default_rng(21)
+    X = rng.uniform(-1, 1, size=(90, 6))
+    y = np.tanh(2 * X[:, 0]) + 0.5 * X[:, 1] ** 2 + 0.05 * rng.normal(size=90)
+    folds = np.array_split(rng.permutation(90), 5)
+    net = RBFNetworkRegressor(**params)
+    preds = net.fit_folds(X, y, folds)
+    full = RBFNetworkRegressor(**params).fit(X, y)
+    np.testing.assert_array_equal(net.coef_, full.coef_)  # the fit itself is fit()'s
+    for fold, pred in zip(folds, preds):
+        ref = _withheld_layer_reference(net, X, y, fold)
+        # The reference solves the same problem less stably (a ridge ~1e-14 ‖Φ‖² at the default).
+        np.testing.assert_allclose(pred, ref, rtol=0, atol=1e-6 * np.std(y))
+        # Withholding the targets matters: the in-sample prediction is much closer to them.
+        assert np.mean((pred - y[fold]) ** 2) > np.mean((full.predict(X[fold]) - y[fold]) ** 2)
+
+
+def test_fit_folds_keeps_the_shape_of_y_and_allows_overlapping_folds() -> None:
+    X, y = _data(40, 3, 2, seed=5)
+    folds = [np.arange(0, 10), np.arange(5, 15), np.array([39, 0])]
+    preds = RBFNetworkRegressor(**STUDY_DEFAULT).fit_folds(X, y, folds)
+    assert [p.shape for p in preds] == [(10, 2), (10, 2), (2, 2)]
+    one = RBFNetworkRegressor(**STUDY_DEFAULT).fit_folds(X, y[:, 0], folds)
+    assert [p.shape for p in one] == [(10,), (10,), (2,)]
+
+
+@pytest.mark.parametrize(
+    ("params", "folds"),
+    [
+        ({"method": "newrb"}, [np.arange(5)]),
+        ({"method": "exact", "ridge": 0.0}, [np.arange(5)]),
+        (STUDY_DEFAULT, [np.array([1, 1, 2])]),
+        (STUDY_DEFAULT, [np.array([], dtype=int)]),
+        (STUDY_DEFAULT, [np.arange(30)]),
+        (STUDY_DEFAULT, [np.array([0, 30])]),
+    ],
+)
+def test_fit_folds_refuses_what_has_no_closed_form(params: dict, folds: list) -> None:
+    X, y = _data(30, 2, 1, seed=3)
+    with pytest.raises(ConfigError, match="fit_folds"):
+        RBFNetworkRegressor(**params).fit_folds(X, y, folds)

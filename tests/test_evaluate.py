@@ -74,6 +74,7 @@ def _none(**kw) -> EvaluatorSettings:
         ({"driving_inputs": {"Fx": ("slip",)}}, r"driving_inputs\.Fx"),
         ({"driving_inputs": {"Mz": ("slip_ratio",)}}, "driving_inputs"),
         ({"estimator": 0.85}, "estimator"),
+        ({"fold_models": "loo"}, "fold_models"),
     ],
 )
 def test_settings_reject_bad_values_naming_the_key(kwargs, match):
@@ -385,14 +386,15 @@ def test_default_estimator_is_the_study_default_and_an_explicit_one_is_kept():
 
 
 def test_one_clone_per_target_equals_fresh_fits_per_split(signals):
-    """The evaluator refits one clone over the splits: the scores equal fresh networks per split."""
+    """``fold_models="refit"``: the scores equal fresh networks per split."""
     from sklearn.base import clone as sk_clone
 
     from placement.estimator import RBFNetworkRegressor, STUDY_DEFAULT
     from placement.metrics import force_metrics
 
-    s = _none(noise=False, n_repeats=3)
+    s = _none(noise=False, n_repeats=3, fold_models="refit")
     ev = Evaluator(signals, default_catalog(), s)
+    assert not ev.closed_form
     r = ev.evaluate(M3)
     X = ev.feature_table(M3)[list(r.features["Fx"])].to_numpy()
     y = signals.forces["Fx"].to_numpy(dtype=float)
@@ -402,6 +404,45 @@ def test_one_clone_per_target_equals_fresh_fits_per_split(signals):
         pred = sk_clone(proto).fit(X[train], y[train]).predict(X[test])
         mre.append(float(force_metrics(y[test], pred, reference=y[train], threshold=s.mre_threshold)["mre"]))
     assert r.metrics["mre_Fx"] == pytest.approx(float(np.mean(mre)), rel=1e-9)
+
+
+def test_pool_folds_are_the_pool_network_with_each_split_withheld(signals):
+    """``fold_models="pool"`` (the default): the splits' predictions come from the one pool fit.
+
+    Repeated hold-out splits overlap, which the closed form allows.
+    """
+    from placement.estimator import RBFNetworkRegressor, STUDY_DEFAULT
+    from placement.metrics import force_metrics
+
+    s = _none(noise=False, n_repeats=3)
+    ev = Evaluator(signals, default_catalog(), s)
+    assert ev.closed_form
+    r = ev.evaluate(M3)
+    X = ev.feature_table(M3)[list(r.features["Fy"])].to_numpy()
+    y = signals.forces["Fy"].to_numpy(dtype=float)
+    pool = ev.pool
+    preds = RBFNetworkRegressor(**STUDY_DEFAULT).fit_folds(X[pool], y[pool], [np.searchsorted(pool, test) for _, test in ev.splits])
+    mre = [
+        float(force_metrics(y[test], p, reference=y[train], threshold=s.mre_threshold)["mre"])
+        for p, (train, test) in zip(preds, ev.splits)
+    ]
+    assert r.metrics["mre_Fy"] == pytest.approx(float(np.mean(mre)), rel=1e-9)
+
+
+def test_pool_and_refit_folds_share_the_validated_error_not_the_pool_score(signals):
+    """Both schemes validate the same pool network; only the search's pool score differs."""
+    kw = dict(validation_fraction=0.25, split="kfold", n_folds=4, n_bootstrap=200)
+    a = Evaluator(signals, default_catalog(), _none(**kw)).evaluate(M3).metrics
+    b = Evaluator(signals, default_catalog(), _none(**kw, fold_models="refit")).evaluate(M3).metrics
+    validated = [k for k in a if "validation" in k]
+    assert validated and all(a[k] == pytest.approx(b[k], rel=1e-9, nan_ok=True) for k in validated)
+    assert a["mre"] != b["mre"] and 0.5 < a["mre"] / b["mre"] < 2.0
+
+
+def test_an_estimator_without_a_closed_form_refits_per_split(signals):
+    ev = Evaluator(signals, default_catalog(), _none(noise=False, estimator={"method": "newrb", "spread": "auto"}))
+    assert not ev.closed_form
+    assert math.isfinite(ev.evaluate(M3).metrics["mre"])
 
 
 def test_blas_threads_none_gives_the_same_scores(signals):

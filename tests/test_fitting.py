@@ -83,11 +83,13 @@ def test_evaluator_with_threads_gives_identical_results():
         assert a.warnings == b.warnings, s.key
     # A new set's fits are made in one batch ahead: none is refitted one by one afterwards
     # (which is what a mismatch between the ahead-of-time and the cache keys would do).
+    # With the closed-form folds (the default) that is one fit per target, in one batch.
     batches: list[int] = []
-    fit_many = two._fitter.fit_many
-    two._fitter.fit_many = lambda template, jobs: batches.append(len(jobs)) or fit_many(template, jobs)
+    for name in ("fit_many", "fit_folds_many"):
+        method = getattr(two._fitter, name)
+        setattr(two._fitter, name, lambda template, jobs, method=method: batches.append(len(jobs)) or method(template, jobs))
     two.evaluate(SensorSet.from_responses({"crown": ["A1", "A3"], "rim_l": ["U2"]}))
-    assert batches[0] > 1 and not any(batches[1:]), batches
+    assert two.closed_form and batches[0] == len(two.settings.targets) and not any(batches[1:]), batches
 
 
 def test_threads_setting_is_checked():
