@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/bench_validation.py [--study studies/default.yaml] [--trials 600]
-                                          [--schemes holdout kfold3 kfold5 kfold5x2]
+                                          [--schemes holdout kfold3 kfold5 kfold5_refit kfold5x2]
 
 For each pool scheme the study runs as shipped (same seed, so the same design,
 the same validation block and the same validation noise; in-memory storage, no
@@ -58,6 +58,9 @@ SCHEMES: dict[str, dict] = {
     "holdout3": {"split": "holdout", "test_fraction": 0.2, "n_repeats": 3},
     "kfold3": {"split": "kfold", "n_folds": 3, "n_repeats": 1},
     "kfold5": {"split": "kfold", "n_folds": 5, "n_repeats": 1},
+    # The same folds, each scored by a network refitted from scratch on its training conditions
+    # instead of the pool network with the fold's targets withheld (evaluation.fold_models).
+    "kfold5_refit": {"split": "kfold", "n_folds": 5, "n_repeats": 1, "fold_models": "refit"},
     "kfold5x2": {"split": "kfold", "n_folds": 5, "n_repeats": 2},
     "kfold10": {"split": "kfold", "n_folds": 10, "n_repeats": 1},
 }
@@ -126,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--study", default="studies/default.yaml")
     parser.add_argument("--trials", type=int, default=600)
-    parser.add_argument("--schemes", nargs="+", default=["holdout", "kfold3", "kfold5"], choices=list(SCHEMES))
+    parser.add_argument("--schemes", nargs="+", default=["holdout", "kfold3", "kfold5", "kfold5_refit"], choices=list(SCHEMES))
     parser.add_argument("--fronts", action="store_true", help="also print each scheme's front")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="study seeds (each draws its own design, block and noise); default 0-4")
     args = parser.parse_args(argv)

@@ -123,6 +123,11 @@ times the cost; the default gives that up for speed.  The fixed factor was tuned
 on the embedded tire model: on other data, and always in few features with
 plentiful samples (a wide spread then underfits local detail, e.g. 2–3 inputs
 with 200 samples), use the LOO search, and check with ``--sweep``.
+Scoring a network by k-fold cross-validation need not refit it:
+:meth:`RBFNetworkRegressor.fit_folds` fits once and predicts each fold from the
+same network's layer with that fold's targets withheld, in closed form from the
+fit's eigendecomposition (see ``_eig_layer``); the fold's inputs stay centres
+of the basis (they carry no target) and the hyperparameters are the fit's own.
 The paper's network stays available literally:
 ``RBFNetworkRegressor(method="newrb", spread=0.85)`` (the class defaults).
 
@@ -149,6 +154,9 @@ poorly (benchmark, 30 features: test NRMSE ≈ 31–35 % at 0.85 against ≈ 9�
 
 References
 ----------
+S. An, W. Liu, S. Venkatesh, "Fast cross-validation algorithms for least squares
+support vector machine and kernel ridge regression", Pattern Recognit. 40(8),
+2154–2162, 2007.
 S. Chen, C. F. N. Cowan, P. M. Grant, "Orthogonal least squares learning algorithm
 for radial basis function networks", IEEE Trans. Neural Netw. 2(2), 302–309, 1991.
 S. Chen, P. M. Grant, C. F. N. Cowan, "Orthogonal least-squares algorithm for

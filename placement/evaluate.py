@@ -16,19 +16,24 @@ sensor catalog and :class:`EvaluatorSettings`.  :meth:`Evaluator.evaluate` then
    the force's driving inputs reaches ``threshold`` (``selection="mdrm"``), or
    keeps them all (``selection="none"``);
 3. **fits** one estimator per target force (the paper trains separate networks)
-   on every train/test split and scores the test predictions with
-   :func:`placement.metrics.force_metrics`; metrics are averaged over splits.
-   The fits of one set are independent and run side by side in
-   ``settings.threads`` threads (:mod:`placement.fitting`).
+   and scores its held-out predictions on every train/test split of the pool
+   with :func:`placement.metrics.force_metrics`; metrics are averaged over
+   splits.  With the study default network (``fold_models="pool"``) the split
+   predictions come from the one pool fit in closed form, each split's test
+   targets withheld from its output layer; other estimators, and
+   ``fold_models="refit"``, fit once per split.  The fits of one set are
+   independent and run side by side in ``settings.threads`` threads
+   (:mod:`placement.fitting`).
 
 Search pool and validation block
 --------------------------------
 With ``validation_fraction > 0`` the conditions are split once
 (:func:`placement.designs.validation_block`, the validation stream) into the
 search pool, which every split, fit and usable-feature test reads, and the
-validation block, which only the final refit of each target on the whole pool
-is scored on (``mre_validation`` with a bootstrap interval over validation
-conditions).  The pool score ``mre`` comes with ``mre_pool_sd`` (its spread over
+validation block, which only the fit of each target on the whole pool is
+scored on (``mre_validation`` with a bootstrap interval over validation
+conditions; with ``fold_models="pool"`` it is the same fit whose layer, blind
+to each split's test targets in turn, gives the pool score).  The pool score ``mre`` comes with ``mre_pool_sd`` (its spread over
 folds) and ``mre_pool_lo``/``mre_pool_hi``, the range it predicts for the
 validated error (:meth:`Evaluator._pool_interval`).
 
@@ -88,7 +93,7 @@ import contextlib
 import math
 import time
 import warnings
-from collections import Counter
+from collections import Counter, OrderedDict
 from dataclasses import dataclass, field, fields
 from types import MappingProxyType
 from typing import Any, Mapping
@@ -119,6 +124,8 @@ _DRIVING_DEFAULT: dict[str, tuple[str, ...]] = {"Fx": ("slip_ratio",), "Fy": ("s
 _WARNING_CLASSES = ("FeatureWarning", "SensitivityWarning", "MeasurementWarning")
 #: Where the pool score's held-out predictions come from (``EvaluatorSettings.fold_models``).
 FOLD_MODELS = ("pool", "refit")
+#: Pool fits kept for reuse (a set's validation and ``score_on`` of the latest sets); older ones are refitted.
+_POOL_MODELS_KEPT = 64
 #: Noise levels within this factor share one feature extraction (see ``Evaluator._extract``).
 _SD_BAND = 1.25
 
@@ -470,7 +477,10 @@ class Evaluator:
         # Per (target, column tags): ((metrics, per-split MRE), counts) and ((metrics, relative errors), counts).
         self._fits: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[tuple[dict[str, float], np.ndarray], Counter]] = {}
         self._validated: dict[tuple[str, tuple[tuple[str, int], ...]], tuple[tuple[dict[str, float], np.ndarray], Counter]] = {}
-        self._pool_models: dict[tuple[str, tuple[tuple[str, int], ...]], BaseEstimator] = {}
+        # The latest pool fits, for the validation of the set being evaluated and for
+        # score_on: a fitted network holds its centres (pool × features), several MB for a
+        # large set, so only the most recent are kept; an evicted one is refitted, exactly.
+        self._pool_models: OrderedDict[tuple[str, tuple[tuple[str, int], ...]], BaseEstimator] = OrderedDict()
         self._fitter = FitPool(s.threads)
         # Fits made ahead, side by side, for the set being evaluated: (fit key, split index or "pool").
         # Values: (model, warnings) per split or pool; (model, held-out predictions, warnings) for "folds".
@@ -771,7 +781,7 @@ class Evaluator:
                 made = self._fitter.fit_folds_many(self._estimator, [(Xc[self._pool], y[self._pool], self._pool_folds)])[0]
             model, preds, fit_warnings = made
             record.extend(fit_warnings)
-            self._pool_models[key] = model
+            self._keep_pool_model(key, model)
             return [np.asarray(p, dtype=float).reshape(-1) for p in preds]
         fits = [self._prefitted.pop((key, i), None) for i in range(len(self._splits))]
         missing = [i for i, f in enumerate(fits) if f is None]
@@ -967,12 +977,20 @@ class Evaluator:
         key = (target, tuple(tags))
         model = self._pool_models.get(key)
         if model is not None:
+            self._pool_models.move_to_end(key)
             return model, []
         fitted = self._prefitted.pop((key, "pool"), None)
         if fitted is None:
             fitted = self._fitter.fit_many(self._estimator, [(Xc[self._pool], self._y[self._pool, j])])[0]
-        self._pool_models[key] = fitted[0]
+        self._keep_pool_model(key, fitted[0])
         return fitted
+
+    def _keep_pool_model(self, key: tuple[str, tuple[tuple[str, int], ...]], model: BaseEstimator) -> None:
+        """Keep ``model`` among the :data:`_POOL_MODELS_KEPT` most recent pool fits."""
+        self._pool_models[key] = model
+        self._pool_models.move_to_end(key)
+        while len(self._pool_models) > _POOL_MODELS_KEPT:
+            self._pool_models.popitem(last=False)
 
     def _prefit(self, X: np.ndarray, tags: list[tuple[str, int]], chosen: dict[str, np.ndarray]) -> None:
         """Every fit the set needs and the caches lack, side by side (with ``threads`` > 1).

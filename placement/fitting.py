@@ -1,7 +1,10 @@
 """Independent estimator fits of the inner loop, run side by side on a machine's cores.
 
-A new sensor set costs one fit per target and pool split, plus the validation
-refit (18 fits for three forces and a 5-fold pool).  The fits do not depend on
+A new sensor set costs one fit per target with the study default network (its
+pool folds come from that fit in closed form, :meth:`FitPool.fit_folds_many`),
+or one per target and pool split plus the validation refit with
+``fold_models="refit"`` or another estimator (18 fits for three forces and a
+5-fold pool).  The fits do not depend on
 each other and spend most of their time in LAPACK (the kernel's symmetric
 eigendecomposition), which releases the GIL, so a few threads of one process run
 them in parallel without copying the data or changing a number: each fit is the

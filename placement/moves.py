@@ -616,7 +616,10 @@ class LocalSearchSampler(BaseSampler):
     backward : bool
         Backward steps on the greedy path (see :func:`greedy_forward_state`).
     width : int or None
-        Lazy greedy step width after the first step (None: every forward move).
+        Lazy greedy step width after the first step; None (the default): every
+        forward move, the plain greedy step, which climbs the path to the dear
+        end of the front within the study's budget where a lazy step (16) stops
+        early (``benchmarks/bench_search.py``, README).
     cheap_bias : float
         Weight ``1 / (1 + rank) ** cheap_bias`` of the front member at cost rank
         ``rank`` (0 = cheapest): larger values favour the cheap end more.
@@ -635,7 +638,7 @@ class LocalSearchSampler(BaseSampler):
         seed: int | None = None,
         greedy: bool = True,
         backward: bool = True,
-        width: int | None = 16,
+        width: int | None = None,
         cheap_bias: float = 0.5,
         layers: int = 1,
         max_random_tries: int = 200,

@@ -457,3 +457,19 @@ def test_study_default_beats_the_papers_network_on_measured_signals(signals):
     default = Evaluator(signals, default_catalog(), _none()).evaluate(M3).metrics["mre"]
     paper = Evaluator(signals, default_catalog(), _none(estimator={"method": "newrb", "spread": 0.85})).evaluate(M3).metrics["mre"]
     assert default < 0.5 * paper, (default, paper)
+
+
+def test_an_evicted_pool_fit_is_refitted_exactly(signals, monkeypatch):
+    """Only the latest pool fits are kept (memory); score_on of an older set refits the same network."""
+    import placement.evaluate as evaluate_module
+
+    monkeypatch.setattr(evaluate_module, "_POOL_MODELS_KEPT", 2)
+    ev = Evaluator(signals, default_catalog(), _none(validation_fraction=0.25, split="kfold", n_folds=4, n_bootstrap=200))
+    first = ev.evaluate(M3)
+    for s in (PAPER_MODELS["Model 1"], PAPER_MODELS["Model 2"], SensorSet.from_responses({"crown": ["U2"]})):
+        ev.evaluate(s)
+    assert len(ev._pool_models) == 2
+    # With this evaluator's own signals as the source, score_on is the validated error exactly.
+    again = ev.score_on(M3, ev.with_signals(signals))
+    for t in ev.settings.targets:
+        assert again[f"mre_{t}"] == pytest.approx(first.metrics[f"mre_validation_{t}"], rel=1e-12)
