@@ -133,6 +133,8 @@ OLD_DEFAULT = "old default: newrb spread 0.85"
 HONEST_5 = "study: new default, 20 % validation block, 5-fold pool"
 HONEST_3 = "new default, 20 % validation block, 3-fold pool"
 HONEST_5_THREADS = "study: 5-fold pool, fits side by side in 2 threads (evaluation.threads)"
+HONEST_5_REFIT = "5-fold pool, a network refitted per fold (fold_models: refit)"
+HONEST_5_REFIT_THREADS = "5-fold pool, refitted per fold, 2 threads"
 NEW_DEFAULT = "new default: exact, spread 16 x median, ridge auto"
 NINE = tuple(float(f) for f in 2.0 ** (np.arange(2, 11) / 2))
 SPEED_CONFIGS: dict[str, dict] = {
@@ -184,6 +186,11 @@ def speed(signals, indices, n_sets: int, n_cold: int, repeats: int) -> list[tupl
     # scored by k-fold, every new set also refit on the pool and validated.
     configs[HONEST_5] = (EvaluatorSettings(validation_fraction=0.2, split="kfold", n_folds=5), None)
     configs[HONEST_5_THREADS] = (EvaluatorSettings(validation_fraction=0.2, split="kfold", n_folds=5, threads=2), None)
+    configs[HONEST_5_REFIT] = (EvaluatorSettings(validation_fraction=0.2, split="kfold", n_folds=5, fold_models="refit"), None)
+    configs[HONEST_5_REFIT_THREADS] = (
+        EvaluatorSettings(validation_fraction=0.2, split="kfold", n_folds=5, fold_models="refit", threads=2),
+        None,
+    )
     configs[HONEST_3] = (EvaluatorSettings(validation_fraction=0.2, split="kfold", n_folds=3), None)
     configs["overhead only (mean predictor)"] = (EvaluatorSettings(), MeanRegressor())
     rows = []
