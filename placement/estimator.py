@@ -553,9 +553,9 @@ def _eig_layer(
     want_loo : bool
         Compute the closed-form LOO MSE of every ridge and solve at the smallest.
     folds : sequence of int arrays, optional
-        Disjoint blocks of training rows: also return, at the solved ridge, the
-        residual of each block when its targets are withheld from the layer
-        (the same centres, spread and ridge), without refitting.
+        Blocks of training rows, each withheld on its own: also return, at the
+        solved ridge, the residual of each block when its targets are withheld
+        from the layer (the same centres, spread and ridge), without refitting.
 
     Returns
     -------
@@ -635,12 +635,14 @@ def _block_residuals(
     S1 = U @ (g * u1)
     c = float((u1 * u1) @ g)
     out = []
-    for B in folds:
+    for i, B in enumerate(folds):
         UB = U[B]
         MBB = (UB * g) @ UB.T - np.outer(S1[B] / c, S1[B])
         try:
             e = np.linalg.solve(MBB, resid[B])
         except np.linalg.LinAlgError:
+            # With a ridge > 0, M_BB is positive definite unless B holds every row; only rounding gets here.
+            warnings.warn(f"fit_folds: fold {i}'s held-out system is singular; its predictions are NaN", EstimatorWarning, stacklevel=2)
             e = np.full((B.size, resid.shape[1]), math.nan)
         out.append(e)
     return out
