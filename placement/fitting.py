@@ -20,11 +20,12 @@ calling job through a thread-local list.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 from sklearn.base import BaseEstimator, clone
@@ -42,14 +43,21 @@ def available_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _fit_job(job: tuple[BaseEstimator, np.ndarray, np.ndarray]) -> tuple[BaseEstimator, list[warnings.WarningMessage]]:
-    template, X, y = job
+@contextlib.contextmanager
+def _own_record() -> Iterator[list[warnings.WarningMessage]]:
+    """This thread's warnings, while the block runs, into the yielded list (see :meth:`FitPool._run`)."""
     record: list[warnings.WarningMessage] = []
     _SINK.record = record
     try:
-        model = clone(template).fit(X, y)
+        yield record
     finally:
         _SINK.record = None
+
+
+def _fit_job(job: tuple[BaseEstimator, np.ndarray, np.ndarray]) -> tuple[BaseEstimator, list[warnings.WarningMessage]]:
+    template, X, y = job
+    with _own_record() as record:
+        model = clone(template).fit(X, y)
     return model, record
 
 
@@ -57,13 +65,9 @@ def _fit_folds_job(
     job: tuple[BaseEstimator, np.ndarray, np.ndarray, Sequence[np.ndarray]],
 ) -> tuple[BaseEstimator, list[np.ndarray], list[warnings.WarningMessage]]:
     template, X, y, folds = job
-    record: list[warnings.WarningMessage] = []
-    _SINK.record = record
-    try:
-        model = clone(template)
+    model = clone(template)
+    with _own_record() as record:
         preds = model.fit_folds(X, y, folds)
-    finally:
-        _SINK.record = None
     return model, preds, record
 
 
