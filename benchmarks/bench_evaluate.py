@@ -369,7 +369,9 @@ def main(argv: list[str] | None = None) -> int:
         print()
 
     if args.peers:
-        settings = EvaluatorSettings(n_repeats=1)
+        # Every estimator, the RBF network too, is fitted on the split's training rows alone
+        # (the peers have no closed-form folds), so the comparison is like for like.
+        settings = EvaluatorSettings(n_repeats=1, fold_models="refit")
         print("# accuracy and fit time on the same features (one 80/20 split, measured signals, MDRM selection)\n")
         rows = accuracy(signals, indices, settings)
         print("| set | estimator | MRE Fx % | MRE Fy % | NRMSE Fx % | NRMSE Fy % | features Fx/Fy | fit ms | fit time ratio |")
