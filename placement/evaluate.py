@@ -17,7 +17,7 @@ sensor catalog and :class:`EvaluatorSettings`.  :meth:`Evaluator.evaluate` then
    keeps them all (``selection="none"``);
 3. **fits** one estimator per target force (the paper trains separate networks)
    and scores its held-out predictions on every train/test split of the pool
-   with :func:`placement.metrics.force_metrics`; metrics are averaged over
+   with :func:`placement.metrics.split_metrics`; metrics are averaged over
    splits.  With the study default network (``fold_models="pool"``) the split
    predictions come from the one pool fit in closed form, each split's test
    targets withheld from its output layer; other estimators, and
@@ -471,6 +471,9 @@ class Evaluator:
         self._geometry = self._make_geometry()
         self._spin = self._geometry["spin_rad_s"].to_numpy(dtype=float)
         self._radius = self._geometry["liner_radius_m"].to_numpy(dtype=float)
+        # Rows whose features are extracted (None: every row).  A feature source from
+        # with_signals reads only the validation block: score_on uses no other row.
+        self._rows_read: np.ndarray | None = None
         self._passages: dict[tuple[str, str, int], _Block] = {}
         self._blocks: dict[tuple[str, str, int], _Block] = {}
         self._results: dict[str, EvaluationResult] = {}
@@ -599,7 +602,9 @@ class Evaluator:
             # The pool and the validation block draw their noise from separate streams,
             # so the validation readings are independent of everything the search saw.
             for rows, stream in ((self._pool, self.settings.seed), (self._val, self._validation_seed())):
-                if not rows.size:
+                if not rows.size or (self._rows_read is not None and not np.isin(rows, self._rows_read).all()):
+                    # Draws are per block (pool, validation), so a block is measured whole or not at all.
+                    reading[rows] = np.nan
                     continue
                 seed = np.random.SeedSequence([stream, POSITIONS.index(position), RESPONSES.index(response), k])
                 with warnings.catch_warnings(record=True) as record:
@@ -637,24 +642,43 @@ class Evaluator:
 
         sig = self.signals
         kwargs = {"position": position, "response": response, "angle": sig.angle, "warn": False, "windows": self.settings.windows}
+        # The bands and their noise levels come from every row, so a row's features do not
+        # depend on which rows are read; each curve is extracted on its own.
         if sd is None or np.ptp(sd) <= 1e-12 * np.max(sd):
-            level = None if sd is None else float(np.max(sd))
-            names, values, found = extract_channel(curves, derived=self._geometry, noise_sd=level, **kwargs)
-            counts["FeatureWarning"] += int(sum(found.values()))
-            return list(names), np.array(values, dtype=float)
-        band = np.floor(np.log(sd / np.min(sd)) / np.log(_SD_BAND)).astype(int)
+            band = np.zeros(len(curves), dtype=int)
+            levels = {0: None if sd is None else float(np.max(sd))}
+        else:
+            band = np.floor(np.log(sd / np.min(sd)) / np.log(_SD_BAND)).astype(int)
+            levels = {int(b): float(sd[band == b].max()) for b in np.unique(band)}
+        read = np.ones(len(curves), dtype=bool)
+        if self._rows_read is not None:
+            read[:] = False
+            read[self._rows_read] = True
         values = None
         names: list[str] = []
-        for b in np.unique(band):
-            rows = np.flatnonzero(band == b)
+        for b, level in levels.items():
+            rows = np.flatnonzero((band == b) & read)
+            if not rows.size:
+                continue
+            whole = rows.size == len(curves)
             names, part, found = extract_channel(
-                curves[rows], derived=self._geometry.iloc[rows].reset_index(drop=True), noise_sd=float(sd[rows].max()), **kwargs
+                curves if whole else curves[rows],
+                derived=self._geometry if whole else self._geometry.iloc[rows].reset_index(drop=True),
+                noise_sd=level,
+                **kwargs,
             )
             counts["FeatureWarning"] += int(sum(found.values()))
+            if whole:
+                return list(names), np.array(part, dtype=float)
             if values is None:
-                values = np.empty((len(curves), len(names)))
+                values = np.full((len(curves), len(names)), np.nan)
             values[rows] = part
-        return list(names), values  # type: ignore[return-value]
+        if values is None:  # no row read
+            from .features import feature_names
+
+            names = feature_names(position, response)
+            values = np.full((len(curves), len(names)), np.nan)
+        return list(names), values
 
     def _block(self, position: str, response: str, count: int) -> _Block:
         """Features of a channel read by ``count`` sensors, averaged over passages."""
@@ -743,30 +767,28 @@ class Evaluator:
         of every pool condition, averaged over the splits that test it (NaN where
         none does or the force is too small to count), for the pool's interval.
         """
-        from .metrics import force_metrics, relative_errors
+        from .metrics import split_metrics
 
         if columns.size == 0:
             return {m: math.nan for m in METRIC_NAMES}, (np.full(len(self._splits), math.nan), np.full(self._pool.size, math.nan))
         y = self._y[:, j]
         Xc = X[:, columns]
-        rows = []
-        # Out-of-fold relative errors per condition (summed over the splits that test it).
-        oof_sum = np.zeros(y.size)
-        oof_n = np.zeros(y.size)
         with warnings.catch_warnings(record=True) as record:
             warnings.simplefilter("always")
-            for pred, (train, test) in zip(self._held_out(Xc, y, key, record), self._splits):
-                rows.append(force_metrics(y[test], pred, reference=y[train], threshold=self.settings.mre_threshold))
-                rel = relative_errors(y[test], pred, reference=y[train], threshold=self.settings.mre_threshold)[:, 0]
-                counted = ~np.isnan(rel)
-                np.add.at(oof_sum, test[counted], rel[counted])
-                np.add.at(oof_n, test[counted], 1.0)
+            table, rels = split_metrics(y, self._held_out(Xc, y, key, record), self._splits, threshold=self.settings.mre_threshold)
         _count_warnings(record, counts)
-        # A metric undefined on one split (NaN) makes the average undefined too.
-        per_split = np.array([float(r["mre"]) for r in rows])
+        # Out-of-fold relative errors per condition (summed over the splits that test it).
+        tests = np.concatenate([test for _, test in self._splits])
+        rel = np.concatenate(rels)
+        counted = ~np.isnan(rel)
+        oof_sum = np.zeros(y.size)
+        oof_n = np.zeros(y.size)
+        np.add.at(oof_sum, tests[counted], rel[counted])
+        np.add.at(oof_n, tests[counted], 1.0)
         with np.errstate(invalid="ignore"):
             oof = np.where(oof_n > 0, oof_sum / np.maximum(oof_n, 1.0), np.nan)[self._pool]
-        return {m: float(np.mean([float(r[m]) for r in rows])) for m in METRIC_NAMES}, (per_split, oof)
+        # A metric undefined on one split (NaN) makes the average undefined too.
+        return {m: float(np.mean(table[m])) for m in METRIC_NAMES}, (table["mre"].astype(float), oof)
 
     def _held_out(self, Xc: np.ndarray, y: np.ndarray, key: Any, record: list) -> list[np.ndarray]:
         """Each split's test predictions, and the fits' warnings into ``record``.
@@ -805,7 +827,7 @@ class Evaluator:
         in ``n_imputed``.  The pool fit is :meth:`_pool_fit`'s (shared with
         :meth:`score_on`), keyed by the columns' ``tags``.
         """
-        from .metrics import force_metrics, relative_errors
+        from .metrics import split_metrics
 
         pool, val = self._pool, self._val
         if columns.size == 0:
@@ -821,10 +843,9 @@ class Evaluator:
             model, fit_warnings = self._pool_fit(self.settings.targets[j], j, list(tags), Xc)
             record.extend(fit_warnings)
             pred = np.asarray(model.predict(Xv), dtype=float).reshape(-1)
-            metrics = force_metrics(y[val], pred, reference=y[pool], threshold=self.settings.mre_threshold)
-            rel = relative_errors(y[val], pred, reference=y[pool], threshold=self.settings.mre_threshold)[:, 0]
+            table, (rel,) = split_metrics(y, [pred], [(pool, val)], threshold=self.settings.mre_threshold)
         _count_warnings(record, counts)
-        return {m: float(metrics[m]) for m in METRIC_NAMES} | {"n_imputed": float(missing.sum())}, rel
+        return {m: float(table[m][0]) for m in METRIC_NAMES} | {"n_imputed": float(missing.sum())}, rel
 
     # -------------------------------------------------------------- evaluate
     def evaluate(self, sensor_set: SensorSet) -> EvaluationResult:
@@ -903,6 +924,9 @@ class Evaluator:
         ``signals``, e.g. the same conditions simulated on another tire of the line
         (:mod:`placement.robustness`).  It selects nothing (``selection="none"``):
         pass it to :meth:`score_on`, which uses this evaluator's selection and fits.
+        It measures and extracts the validation block only (the only rows
+        :meth:`score_on` reads; the others are NaN), with the same noise draws and
+        noise levels as when every row is read.
 
         Raises
         ------
@@ -915,7 +939,9 @@ class Evaluator:
             raise DataError(
                 f"Evaluator.with_signals: expected {len(self.signals)} conditions with the same channels, got {len(signals)}"
             )
-        return Evaluator(signals, self.catalog, dataclasses.replace(self.settings, selection="none", threads=1), estimator=self._estimator)
+        source = Evaluator(signals, self.catalog, dataclasses.replace(self.settings, selection="none", threads=1), estimator=self._estimator)
+        source._rows_read = self._val.copy()
+        return source
 
     def score_on(self, sensor_set: SensorSet, source: "Evaluator") -> dict[str, float]:
         """The set's estimator, fitted on this pool, scored on ``source``'s validation block.
@@ -925,7 +951,8 @@ class Evaluator:
         replaced by its pool median) and predicts the validation rows of
         ``source`` (an evaluator from :meth:`with_signals`), whose true forces
         are the reference.  With ``source`` built on this evaluator's own signals
-        the result equals the validated error exactly.
+        the result equals the validated error to rounding (the source extracts the
+        validation rows on their own).
 
         Returns
         -------

@@ -66,6 +66,7 @@ __all__ = [
     "r2",
     "force_metrics",
     "force_metrics_table",
+    "split_metrics",
     "relative_errors",
     "bootstrap_mre",
     "bootstrap_weights",
@@ -413,6 +414,103 @@ def force_metrics_table(
         name: {key: (int(table[key][j]) if key == "n_excluded" else float(table[key][j])) for key in METRIC_NAMES}
         for j, name in enumerate(names)
     }
+
+
+def split_metrics(
+    y: ArrayLike,
+    preds: Sequence[ArrayLike],
+    splits: Sequence[tuple[ArrayLike, ArrayLike]],
+    *,
+    threshold: float = 0.05,
+) -> tuple[dict[str, NDArray[np.float64]], list[NDArray[np.float64]]]:
+    """:func:`force_metrics` and :func:`relative_errors` of one force on every split at once.
+
+    The inner loop scores each sensor set on every split of the pool; one pass over
+    the concatenated test rows replaces a call per split (the same values, to
+    rounding, and the same :class:`MetricWarning` per split).
+
+    Parameters
+    ----------
+    y : array_like, shape (n,)
+        True force of every condition, in N (finite).
+    preds : sequence of array_like
+        Per split, the prediction of its test rows, shape (len(test),), in N.
+    splits : sequence of (train, test)
+        Index arrays into ``y``; split ``i``'s MRE cut is
+        ``threshold · max|y[train]|``.
+    threshold : float, default 0.05
+
+    Returns
+    -------
+    metrics : dict
+        :data:`METRIC_NAMES` → ndarray of shape (n_splits,) (``n_excluded`` as int).
+    rel : list of ndarray
+        Per split, ``relative_errors(y[test], pred, reference=y[train])[:, 0]`` (%).
+
+    Raises
+    ------
+    DataError
+        A prediction of the wrong length, a non-finite ``y``, an empty test set.
+    """
+    threshold = _check_threshold(threshold)
+    truth = np.asarray(y, dtype=np.float64).reshape(-1)
+    _check_truth("y", truth[:, None])
+    tests = [np.asarray(test, dtype=np.intp).reshape(-1) for _, test in splits]
+    if len(preds) != len(tests):
+        raise DataError(f"split_metrics: {len(preds)} prediction(s) for {len(tests)} split(s)")
+    sizes = np.array([t.size for t in tests], dtype=np.int64)
+    if (sizes == 0).any():
+        raise DataError("split_metrics: a split has no test row; every split needs at least one")
+    pred_list = [np.asarray(p, dtype=np.float64).reshape(-1) for p in preds]
+    for i, (p, t) in enumerate(zip(pred_list, tests)):
+        if p.size != t.size:
+            raise DataError(f"split_metrics: split {i} has {t.size} test row(s) but {p.size} prediction(s)")
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    true = truth[np.concatenate(tests)]
+    pred = np.concatenate(pred_list)
+    cut = threshold * np.array([np.max(np.abs(truth[np.asarray(train, dtype=np.intp)])) for train, _ in splits])
+    seg_cut = np.repeat(cut, sizes)
+    finite_rows = np.isfinite(pred)
+    finite = np.logical_and.reduceat(finite_rows, starts)
+    kept = np.abs(true) > seg_cut
+    n_kept = np.add.reduceat(kept.astype(np.int64), starts)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        err = pred - true
+        abs_err = np.abs(err)
+        safe = np.where(kept, np.abs(true), 1.0)
+        rel_frac = np.where(kept, abs_err / safe, 0.0)
+        value = 100.0 * np.add.reduceat(rel_frac, starts) / n_kept
+        sq = np.add.reduceat(err * err, starts)
+        mean_sq = sq / sizes
+        hi = np.maximum.reduceat(true, starts)
+        lo = np.minimum.reduceat(true, starts)
+        span = hi - lo
+        mean_true = np.add.reduceat(true, starts) / sizes
+        dev = true - np.repeat(mean_true, sizes)
+        ss_tot = np.where(span > 0, np.add.reduceat(dev * dev, starts), 0.0)
+        out: dict[str, NDArray[np.float64]] = {
+            "mre": np.where((n_kept > 0) & finite, value, np.nan),
+            "n_excluded": (sizes - n_kept).astype(np.int64),
+            "nrmse": np.where((span > 0) & finite, 100.0 * np.sqrt(mean_sq) / np.where(span > 0, span, 1.0), np.nan),
+            "max_abs_error": np.where(finite, np.maximum.reduceat(abs_err, starts), np.nan),
+            "r2": np.where((ss_tot > 0) & finite, 1.0 - sq / np.where(ss_tot > 0, ss_tot, 1.0), np.nan),
+            "mae": np.where(finite, np.add.reduceat(abs_err, starts) / sizes, np.nan),
+            "rmse": np.where(finite, np.sqrt(mean_sq), np.nan),
+        }
+        rel_all = np.where(kept, np.where(finite_rows, 100.0 * abs_err / safe, np.inf), np.nan)
+    # One warning per split and cause, as force_metrics would issue.
+    for _ in range(int((~finite).sum())):
+        warnings.warn("y_pred has non-finite values in 1 output(s); their metrics are NaN", MetricWarning, stacklevel=2)
+    for _ in range(int((n_kept == 0).sum())):
+        warnings.warn(
+            f"MRE undefined: every sample has |F| <= {threshold:g}·max|F_reference| in 1 output(s); reported as NaN (use nrmse)",
+            MetricWarning,
+            stacklevel=2,
+        )
+    for _ in range(int((span == 0).sum())):
+        for what in ("NRMSE", "R²"):
+            warnings.warn(f"{what} undefined: the true force is constant in 1 output(s); reported as NaN", MetricWarning, stacklevel=2)
+    return out, np.split(rel_all, np.cumsum(sizes)[:-1])
 
 
 # ---------------------------------------------------------------- validation intervals

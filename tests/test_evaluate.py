@@ -466,10 +466,27 @@ def test_an_evicted_pool_fit_is_refitted_exactly(signals, monkeypatch):
     monkeypatch.setattr(evaluate_module, "_POOL_MODELS_KEPT", 2)
     ev = Evaluator(signals, default_catalog(), _none(validation_fraction=0.25, split="kfold", n_folds=4, n_bootstrap=200))
     first = ev.evaluate(M3)
+    source = ev.with_signals(signals)
+    before = ev.score_on(M3, source)
     for s in (PAPER_MODELS["Model 1"], PAPER_MODELS["Model 2"], SensorSet.from_responses({"crown": ["U2"]})):
         ev.evaluate(s)
     assert len(ev._pool_models) == 2
-    # With this evaluator's own signals as the source, score_on is the validated error exactly.
-    again = ev.score_on(M3, ev.with_signals(signals))
+    again = ev.score_on(M3, source)
     for t in ev.settings.targets:
-        assert again[f"mre_{t}"] == pytest.approx(first.metrics[f"mre_validation_{t}"], rel=1e-12)
+        assert again[f"mre_{t}"] == pytest.approx(before[f"mre_{t}"], rel=1e-12)
+        # With this evaluator's own signals as the source, score_on is the validated error
+        # (to rounding: the source extracts the validation rows on their own).
+        assert again[f"mre_{t}"] == pytest.approx(first.metrics[f"mre_validation_{t}"], rel=1e-9)
+
+
+def test_a_feature_source_reads_the_validation_block_only(signals):
+    """with_signals extracts the validation rows alone, as the full evaluator does (noise draws included)."""
+    ev = Evaluator(signals, default_catalog(), _none(validation_fraction=0.25, split="kfold", n_folds=4, n_bootstrap=200))
+    noisy = SensorSet((Placement("sidewall_r", "accelerometer", (1, 3), 2), Placement("crown", "displacement", (2,), 1)))
+    full = ev.feature_table(noisy).to_numpy()
+    part = ev.with_signals(signals).feature_table(noisy).to_numpy()
+    assert np.isnan(part[ev.pool]).all()
+    val = ev.validation
+    assert np.array_equal(np.isnan(part[val]), np.isnan(full[val]))
+    ok = np.isfinite(full[val])
+    np.testing.assert_allclose(part[val][ok], full[val][ok], rtol=1e-9, atol=0.0)

@@ -27,7 +27,9 @@ from placement.metrics import (
     mre,
     nrmse,
     r2,
+    relative_errors,
     rmse,
+    split_metrics,
 )
 
 # Hand example: the 4th sample (0.1 N) is below 5 % of the largest |F| (200 N) and is excluded.
@@ -191,3 +193,73 @@ def test_inputs_not_mutated() -> None:
     force_metrics(y, p, reference=y)
     np.testing.assert_array_equal(y, Y_TRUE)
     np.testing.assert_array_equal(p, Y_PRED)
+
+
+# ------------------------------------------------------------------ every split at once
+
+
+def _per_split(y, preds, splits, threshold):
+    """The reference: force_metrics and relative_errors called split by split."""
+    rows, rels, n_warn = [], [], 0
+    for pred, (train, test) in zip(preds, splits):
+        with warnings.catch_warnings(record=True) as rec:
+            warnings.simplefilter("always")
+            rows.append(force_metrics(y[test], pred, reference=y[train], threshold=threshold))
+            rels.append(relative_errors(y[test], pred, reference=y[train], threshold=threshold)[:, 0])
+        n_warn += sum(issubclass(w.category, MetricWarning) for w in rec)
+    return rows, rels, n_warn
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    n=st.integers(6, 40),
+    k=st.integers(2, 5),
+    seed=st.integers(0, 2**31 - 1),
+    threshold=st.sampled_from([0.0, 0.05, 0.3]),
+    bad=st.sampled_from(["none", "nan", "inf"]),
+)
+def test_split_metrics_equal_force_metrics_split_by_split(n, k, seed, threshold, bad) -> None:
+    """Random folds of random forces (signs, small ones, a non-finite prediction): the same numbers and warnings."""
+    rng = np.random.default_rng(seed)
+    y = rng.normal(0.0, 1000.0, n) * rng.choice([1.0, 1e-3], n, p=[0.8, 0.2])
+    fold = rng.permutation(np.arange(n) % k)
+    splits = [(np.flatnonzero(fold != i), np.flatnonzero(fold == i)) for i in range(k)]
+    preds = [y[test] + rng.normal(0.0, 50.0, test.size) for _, test in splits]
+    if bad != "none":
+        preds[0][0] = np.nan if bad == "nan" else np.inf
+    assume(all(np.ptp(y[test]) > 0 for _, test in splits))
+    rows, rels, n_warn = _per_split(y, preds, splits, threshold)
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        table, rel = split_metrics(y, preds, splits, threshold=threshold)
+    assert sum(issubclass(w.category, MetricWarning) for w in rec) == n_warn
+    for m in METRIC_NAMES:
+        want = np.array([float(r[m]) for r in rows])
+        np.testing.assert_allclose(table[m], want, rtol=1e-10, atol=0.0, err_msg=m)
+    for got, want in zip(rel, rels):
+        np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=0.0)
+
+
+def test_split_metrics_on_a_constant_truth_are_undefined_with_warnings() -> None:
+    """A split whose true force is constant has no NRMSE and no R² (NaN, one warning each), its MRE stays."""
+    y = np.array([5.0, 5.0, 5.0, 1.0, 2.0, 3.0])
+    splits = [(np.array([3, 4, 5]), np.array([0, 1, 2])), (np.array([0, 1, 2]), np.array([3, 4, 5]))]
+    preds = [np.array([5.5, 4.5, 5.0]), np.array([1.0, 2.0, 3.3])]
+    with pytest.warns(MetricWarning) as rec:
+        table, _ = split_metrics(y, preds, splits)
+    assert len(rec) == 2
+    assert np.isnan(table["nrmse"][0]) and np.isnan(table["r2"][0])
+    assert table["mre"][0] == pytest.approx(100.0 * (0.1 + 0.1 + 0.0) / 3)
+    assert table["r2"][1] == pytest.approx(1.0 - 0.09 / 2.0)
+
+
+def test_split_metrics_refuse_mismatched_input() -> None:
+    y = np.arange(1.0, 7.0)
+    splits = [(np.array([0, 1, 2]), np.array([3, 4, 5]))]
+    with pytest.raises(DataError, match="split 0 has 3 test row"):
+        split_metrics(y, [np.zeros(2)], splits)
+    with pytest.raises(DataError, match="1 prediction"):
+        split_metrics(y, [np.zeros(3)], splits * 2)
+    with pytest.raises(DataError, match="no test row"):
+        split_metrics(y, [np.zeros(0)], [(np.arange(6), np.array([], dtype=int))])

@@ -114,7 +114,10 @@ def test_zero_spread_transfer_equals_the_validated_error_exactly(evaluator) -> N
     scores = rb.transfer(evaluator, SETS, zero)
     for s in SETS:
         v = evaluator.evaluate(s).metrics["mre_validation"]
-        assert scores[s.key]["mre_transfer"] == v and scores[s.key]["mre_transfer_worst"] == v
+        # The variant source extracts the validation rows alone: the same features to rounding
+        # (the extractor's window slice spans the rows it is given), so equal to 1e-9, not bitwise.
+        assert scores[s.key]["mre_transfer"] == pytest.approx(v, rel=1e-9)
+        assert scores[s.key]["mre_transfer_worst"] == pytest.approx(v, rel=1e-9)
 
 
 def test_with_spread_the_transfer_error_is_not_lower_on_average_over_seeds(evaluator) -> None:
