@@ -967,10 +967,12 @@ class Evaluator:
         if not self._val.size:
             out = {f"mre_{t}": math.nan for t in self.settings.targets}
             return {"mre": math.nan, **out}
-        own = self.feature_table(sensor_set)
+        own_table = self.feature_table(sensor_set)
         # A column depends on its name and on how many sensors' passages it averages.
         counts = {(p, r): (c if self.settings.noise else 0) for p, r, c in sensor_set.channels(self.catalog)}
-        other = source.feature_table(sensor_set)
+        other_table = source.feature_table(sensor_set)
+        column = {name: i for i, name in enumerate(own_table.columns)}
+        own, other = own_table.to_numpy(dtype=float), other_table.to_numpy(dtype=float)
         pool, val = self._pool, self._val
         y_val = source.signals.forces.loc[:, list(self.settings.targets)].to_numpy(dtype=float)[val]
         with self._blas_limit(), warnings.catch_warnings():
@@ -980,8 +982,9 @@ class Evaluator:
                 if not names:
                     out[f"mre_{t}"] = math.nan
                     continue
-                Xc = own.loc[:, names].to_numpy(dtype=float)
-                Xv = other.loc[:, names].to_numpy(dtype=float)[val]
+                idx = [column[n] for n in names]
+                Xc = own[:, idx]
+                Xv = other[np.ix_(val, idx)]
                 missing = ~np.isfinite(Xv)
                 if missing.any():
                     Xv = np.where(missing, np.median(Xc[pool], axis=0)[None, :], Xv)

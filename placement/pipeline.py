@@ -247,8 +247,8 @@ def run_study(
     import optuna
 
     from . import robustness, search
-    from .report.early import EarlyFigures
-    from .report.writer import ReportInput, report_tables, write_reports
+    from .report.early import EarlyFigures, ForkedFigures
+    from .report.writer import ReportInput, draw_front, report_tables, write_reports
     from .storage import resolve
 
     say = log or (lambda _msg: None)
@@ -392,9 +392,16 @@ def run_study(
             storage_url=spec.dashboard_url or "memory",
         )
         tables = report_tables(data)
-        # The robustness columns refit the front's and the baselines' sets (fallbacks, tire variants).
-        tables.pareto, tables.baselines, facts["robustness"] = robustness.report_tables(config, evaluator, tables.pareto, tables.baselines, log=say)
-        reports = write_reports(data, out, tables=tables, timings=timings, started=t_start, debug=debug, early=early)
+        trials_frame, front_frame, base_frame = tables.trials, tables.pareto, tables.baselines
+
+        def front_figures(folder: Path, notes: list[str], debug: bool) -> None:
+            draw_front(config, trials_frame, front_frame, base_frame, folder, notes, debug=debug, validation=validation)
+
+        # The front's figures need none of the robustness columns: drawn beside them.
+        with ForkedFigures(front_figures, wanted=config.report.figures, debug=debug) as front:
+            # The robustness columns refit the front's and the baselines' sets (fallbacks, tire variants).
+            tables.pareto, tables.baselines, facts["robustness"] = robustness.report_tables(config, evaluator, tables.pareto, tables.baselines, log=say)
+            reports = write_reports(data, out, tables=tables, timings=timings, started=t_start, debug=debug, early=early, front=front)
         say(f"reports: {len(reports.files)} files in {out} ({time.perf_counter() - t:.1f} s)")
         return StudyResult(
             out_dir=out,

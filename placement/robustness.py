@@ -449,6 +449,18 @@ class SearchExtras:
 # ---------------------------------------------------------------------- reports
 
 
+def _frame_sets(frame: pd.DataFrame) -> dict[Any, SensorSet]:
+    """The sensor set of every row of a report table that names one, by row label."""
+    if frame.empty or "config_key" not in frame.columns:
+        return {}
+    sets = {}
+    for i, key in zip(frame.index, frame["config_key"]):
+        if not key or key == "empty" or (isinstance(key, float) and math.isnan(key)):
+            continue
+        sets[i] = set_from_key(str(key))
+    return sets
+
+
 def annotate(
     frame: pd.DataFrame,
     evaluator: Any,
@@ -457,23 +469,22 @@ def annotate(
     variants: Sequence[Mapping[str, float]] = (),
     model: Any = None,
     progress: Callable[[str], None] | None = None,
+    scores: Mapping[str, Mapping[str, float]] | None = None,
 ) -> pd.DataFrame:
     """``frame`` (pareto.csv or baselines.csv) with :data:`ROBUSTNESS_COLUMNS` filled per row.
 
     ``transfer_verdict`` is ``keeps`` where the mean transfer error stays within the
     set's validated interval (``mre_transfer ≤ mre_validation_hi``), ``nominal-fit``
     where it does not (the set was fitting the nominal tire), empty without variants.
+    ``scores`` are :func:`transfer`'s results on these ``variants`` for (at least)
+    the frame's sets, when computed already; by default they are computed here.
     """
     out = frame.copy()
     for c in ROBUSTNESS_COLUMNS:
         out[c] = "" if c in ("lost_worst", "transfer_verdict") else math.nan
-    if out.empty or "config_key" not in out.columns:
+    sets = _frame_sets(out)
+    if not sets:
         return out
-    sets = {}
-    for i, key in zip(out.index, out["config_key"]):
-        if not key or key == "empty" or (isinstance(key, float) and math.isnan(key)):
-            continue
-        sets[i] = set_from_key(str(key))
     for i, s in sets.items():
         result = evaluator.evaluate(s)
         out.at[i, "update_hz"] = update_hz(s, result.features, speed_kmh=speed_kmh, catalog=evaluator.catalog)
@@ -482,9 +493,10 @@ def annotate(
         out.at[i, "mre_one_lost_mean"] = lost["mre_one_lost_mean"]
         out.at[i, "lost_worst"] = lost["lost_worst"]
     if variants and sets:
-        if progress:
-            progress(f"robustness: {len(variants)} tire variants x {len(sets)} sets")
-        scores = transfer(evaluator, sets.values(), variants, model=model)
+        if scores is None:
+            if progress:
+                progress(f"robustness: {len(variants)} tire variants x {len(sets)} sets")
+            scores = transfer(evaluator, sets.values(), variants, model=model)
         for i, s in sets.items():
             out.at[i, "mre_transfer"] = scores[s.key]["mre_transfer"]
             out.at[i, "mre_transfer_worst"] = scores[s.key]["mre_transfer_worst"]
@@ -531,9 +543,18 @@ def report_tables(
     else:
         variants = draw_variants(config.robustness.tolerances(), n, study_seeds(config.seed)["tire_variants"])
     speed = float(config.search.update_speed_kmh)
-    pareto = annotate(pareto, evaluator, speed_kmh=speed, variants=variants, progress=log)
+    scores = None
+    if variants:
+        # One pass over the variants for the front and the baselines together: each variant
+        # is simulated and its validation block measured once.
+        union = {s.key: s for frame in (pareto, baselines) for s in _frame_sets(frame).values()}
+        if union:
+            if log:
+                log(f"robustness: {len(variants)} tire variants x {len(union)} sets")
+            scores = transfer(evaluator, union.values(), variants)
+    pareto = annotate(pareto, evaluator, speed_kmh=speed, variants=variants, scores=scores)
     if len(baselines):
-        baselines = annotate(baselines, evaluator, speed_kmh=speed, variants=variants)
+        baselines = annotate(baselines, evaluator, speed_kmh=speed, variants=variants, scores=scores)
         keep = [c for c in baselines.columns if not c.startswith(("on_front", "dominated_", "dominance_"))]
         baselines = mark_dominance(baselines.loc[:, keep], pareto, objectives=config.metric_names())
     facts = {

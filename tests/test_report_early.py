@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -11,7 +12,7 @@ import pytest
 
 from placement.config import parse_config
 from placement.errors import SensitivityWarning
-from placement.report.early import EarlyFigures, draw_search_independent
+from placement.report.early import EarlyFigures, ForkedFigures, draw_search_independent
 from placement.sensitivity import sensitivity_map
 from placement.tire import TireModel
 
@@ -94,3 +95,30 @@ def test_debug_draws_in_process(study, tmp_path: Path):
         assert early._process is None
         early.collect(tmp_path, [], debug=True)
     assert "sensitivity_S.png" in _names(tmp_path)
+
+
+def _pid_figure(folder: Path, notes: list[str], debug: bool) -> None:
+    """A stand-in figure: which process drew it, and a note."""
+    (folder / "who.txt").write_text(str(os.getpid()), encoding="utf-8")
+    notes.append("figure x not drawn: a note from the drawing")
+
+
+@forks
+def test_forked_figures_are_drawn_in_another_process_with_their_notes(tmp_path: Path):
+    notes: list[str] = []
+    with ForkedFigures(_pid_figure) as front:
+        front.collect(tmp_path, notes)
+    assert int((tmp_path / "who.txt").read_text(encoding="utf-8")) != os.getpid()
+    assert notes == ["figure x not drawn: a note from the drawing"]
+
+
+def test_forked_figures_unwanted_or_debug_draw_in_process_or_not_at_all(tmp_path: Path):
+    notes: list[str] = []
+    with ForkedFigures(_pid_figure, debug=True) as front:
+        assert front._process is None
+        front.collect(tmp_path, notes, debug=True)
+    assert int((tmp_path / "who.txt").read_text(encoding="utf-8")) == os.getpid()
+    (tmp_path / "who.txt").unlink()
+    with ForkedFigures(_pid_figure, wanted=False) as front:
+        front.collect(tmp_path, notes)
+    assert not (tmp_path / "who.txt").exists() and len(notes) == 1

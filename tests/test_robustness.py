@@ -242,3 +242,14 @@ def _dashboard_detail(storage: optuna.storages.BaseStorage, study_id: int) -> di
     body = b"".join(app(environ, lambda s, headers, exc_info=None: status.append(s)))
     assert status and status[0].startswith("200"), (status, body[:200])
     return json.loads(body)
+
+
+def test_annotate_with_shared_transfer_scores_equals_its_own_pass(evaluator) -> None:
+    """report_tables scores the front and the baselines in one pass over the variants: the same columns."""
+    variants = rb.draw_variants(rb.DEFAULT_SPREAD, 2, 11)
+    frame = pd.DataFrame({"config_key": [SETS[0].key, "empty"], "mre_validation_hi": [50.0, np.nan]})
+    own = rb.annotate(frame, evaluator, variants=variants)
+    shared = rb.transfer(evaluator, [*SETS, SensorSet((MIRROR,))], variants)
+    again = rb.annotate(frame, evaluator, variants=variants, scores=shared)
+    pd.testing.assert_frame_equal(own, again)
+    assert math.isfinite(own.at[0, "mre_transfer"]) and own.at[0, "transfer_verdict"] in ("keeps", "nominal-fit")

@@ -1,14 +1,17 @@
-"""Figures that do not depend on the search, drawn in a child process while it runs.
+"""Figures drawn in a child process while the parent works on.
 
 The sensitivity maps (the paper's Figures 7-8, one file per input) and the signal
 sweeps (Figures 9-12) need only the MDRM map and the tire, both known before the
 first trial; drawing them takes seconds of one core that the search, which waits
 on LAPACK and storage, does not fully use.  :class:`EarlyFigures` forks a child
-that draws them into a private temporary folder; :meth:`EarlyFigures.collect`
-waits for it and moves the files into the report being written.  Where fork is
-not available (macOS and Windows start processes by spawning, which would pickle
-the whole study), or the child failed, the same figures are drawn in-process at
-collect time, so the report is the same either way.
+that draws them into a private temporary folder; :meth:`ForkedFigures.collect`
+waits for it and moves the files into the report being written.  The front's own
+figures (cost against error, positions and types on the front) are drawn the same
+way, by a :class:`ForkedFigures` started once the front is known, while the parent
+refits the front for its robustness columns.  Where fork is not available (macOS
+and Windows start processes by spawning, which would pickle the whole study), or
+the child failed, the same figures are drawn in-process at collect time, so the
+report is the same either way.
 """
 
 from __future__ import annotations
@@ -23,11 +26,11 @@ import tempfile
 import traceback
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from ..errors import PlacementWarning
 
-__all__ = ["EarlyFigures", "draw_search_independent", "try_figure"]
+__all__ = ["EarlyFigures", "ForkedFigures", "draw_search_independent", "try_figure"]
 
 _NOTES = "notes.json"
 
@@ -97,39 +100,46 @@ def draw_search_independent(config: Any, smap: Any, signals: Any, folder: Path, 
         attempt("signals", signal_figures)
 
 
-def _child(config: Any, smap: Any, signals: Any, folder: str) -> None:
+#: ``draw(folder, notes, debug)``: draws into an existing folder, one line in ``notes`` per figure not drawn.
+Draw = Callable[[Path, list[str], bool], None]
+
+
+def _child(draw: Draw, folder: str) -> None:
     code = 0
     notes: list[str] = []
     try:
-        draw_search_independent(config, smap, signals, Path(folder), notes, debug=False)
+        draw(Path(folder), notes, False)
         (Path(folder) / _NOTES).write_text(json.dumps(notes), encoding="utf-8")
     except BaseException:  # the parent draws them itself
         code = 1
     os._exit(code)  # no atexit handlers of the parent's libraries in a forked child
 
 
-class EarlyFigures:
-    """The search-independent figures of a study, drawn ahead in a forked child.
+class ForkedFigures:
+    """Figures drawn ahead in a forked child; drawn in-process at collect time where that is not possible.
 
     Parameters
     ----------
-    config, smap, signals
-        As for :func:`draw_search_independent`.
+    draw : callable
+        ``draw(folder, notes, debug)`` (:data:`Draw`); in the child it runs on a
+        copy of the parent's memory, so it needs no pickling.
+    wanted : bool
+        Whether the study draws figures at all (``report.figures``).
     debug : bool
         Draw in-process at collect time, so that a figure's error is raised.
 
     Notes
     -----
-    Use as a context manager around the search and the report, so that an
-    interrupted study stops the child and leaves no temporary folder behind.
+    Use as a context manager around the work it overlaps and the report, so that
+    an interrupted study stops the child and leaves no temporary folder behind.
     """
 
-    def __init__(self, config: Any, smap: Any, signals: Any, *, debug: bool = False) -> None:
-        self.config, self.smap, self.signals, self.debug = config, smap, signals, debug
+    def __init__(self, draw: Draw, *, wanted: bool = True, debug: bool = False) -> None:
+        self.draw, self._wanted, self.debug = draw, bool(wanted), debug
         self._folder: Path | None = None
         self._process: Any = None
 
-    def __enter__(self) -> "EarlyFigures":
+    def __enter__(self) -> "ForkedFigures":
         self.start(debug=self.debug)
         return self
 
@@ -139,7 +149,7 @@ class EarlyFigures:
     @property
     def wanted(self) -> bool:
         """Whether the study draws figures at all (``report.figures``)."""
-        return bool(self.config.report.figures)
+        return self._wanted
 
     def start(self, *, debug: bool = False) -> None:
         """Fork the child (Linux); elsewhere, without figures or with ``debug``, do nothing until :meth:`collect`."""
@@ -147,9 +157,7 @@ class EarlyFigures:
             return
         self._folder = Path(tempfile.mkdtemp(prefix="placement-figures-"))
         try:
-            self._process = mp.get_context("fork").Process(
-                target=_child, args=(self.config, self.smap, self.signals, str(self._folder)), daemon=True
-            )
+            self._process = mp.get_context("fork").Process(target=_child, args=(self.draw, str(self._folder)), daemon=True)
             self._process.start()
         except OSError:  # no process to spare: drawn at collect time
             self._process = None
@@ -170,7 +178,7 @@ class EarlyFigures:
                 done = True
             self._process = None
         if not done:
-            draw_search_independent(self.config, self.smap, self.signals, into, notes, debug=debug)
+            self.draw(into, notes, debug)
         self.close()
 
     def close(self) -> None:
@@ -183,3 +191,23 @@ class EarlyFigures:
         if self._folder is not None:
             shutil.rmtree(self._folder, ignore_errors=True)
             self._folder = None
+
+
+class EarlyFigures(ForkedFigures):
+    """The search-independent figures of a study (:func:`draw_search_independent`), drawn ahead.
+
+    Parameters
+    ----------
+    config, smap, signals
+        As for :func:`draw_search_independent`.
+    debug : bool
+        Draw in-process at collect time, so that a figure's error is raised.
+    """
+
+    def __init__(self, config: Any, smap: Any, signals: Any, *, debug: bool = False) -> None:
+        self.config, self.smap, self.signals = config, smap, signals
+
+        def draw(folder: Path, notes: list[str], debug: bool) -> None:
+            draw_search_independent(config, smap, signals, folder, notes, debug=debug)
+
+        super().__init__(draw, wanted=bool(config.report.figures), debug=debug)

@@ -140,8 +140,7 @@ def sensitivity_figure(
     fig, axes = plt.subplots(
         len(ins), len(resp), figsize=(1.45 * len(resp) + 1.6, 2.7 * len(ins) + 0.6), squeeze=False, sharex=True, sharey=True
     )
-    cmap = sns.color_palette("rocket_r", as_cmap=True).copy()
-    cmap.set_bad(_UNDEFINED_GREY)
+    cmap = sns.color_palette("rocket_r", as_cmap=True).with_extremes(bad=_UNDEFINED_GREY)
     for i, name in enumerate(ins):
         part = frame[frame["input"] == name]
         for j, r in enumerate(resp):

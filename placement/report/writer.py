@@ -24,7 +24,7 @@ import yaml
 from ..config import StudyConfig
 from ..sensors import SensorSet
 
-__all__ = ["ReportInput", "Tables", "Reports", "report_tables", "write_reports"]
+__all__ = ["ReportInput", "Tables", "Reports", "draw_front", "report_tables", "write_reports"]
 
 
 @dataclass
@@ -150,6 +150,7 @@ def write_reports(
     started: float | None = None,
     debug: bool = False,
     early: Any = None,
+    front: Any = None,
 ) -> Reports:
     """Write every report file of a study into ``out``.
 
@@ -171,6 +172,8 @@ def write_reports(
     early : EarlyFigures, optional
         The search-independent figures, started before the search
         (:mod:`placement.report.early`).
+    front : ForkedFigures, optional
+        The front's figures (:func:`draw_front`), started once the front was known.
 
     Returns
     -------
@@ -203,7 +206,7 @@ def write_reports(
             encoding="utf-8",
         )
         if config.report.figures:
-            _figures(config, trials, pareto, base, data.smap, data.signals, tmp / "figures", notes, debug=debug, validation=data.validation, early=early)
+            _figures(config, trials, pareto, base, data.smap, data.signals, tmp / "figures", notes, debug=debug, validation=data.validation, early=early, front=front)
         timings["reports"] = time.perf_counter() - t
         if started is not None:
             timings["total"] = time.perf_counter() - started
@@ -240,16 +243,47 @@ def _figures(
     debug: bool,
     validation: Mapping[str, Any] | None = None,
     early: Any = None,
+    front: Any = None,
 ) -> None:
     """Every figure; one that fails is noted (and raised with ``debug``), the rest still drawn.
 
     ``early`` (:class:`~placement.report.early.EarlyFigures`) holds the figures
-    that do not depend on the search, drawn while it ran; without it they are
-    drawn here.
+    that do not depend on the search, drawn while it ran, and ``front``
+    (:class:`~placement.report.early.ForkedFigures` of :func:`draw_front`) the
+    front's, drawn while the robustness columns were computed; without them they
+    are drawn here.
     """
-    from .figures import plot_pareto, plot_position_type_frequency
+    from .early import draw_search_independent
 
-    from .early import draw_search_independent, try_figure
+    if front is not None:
+        front.collect(folder, notes, debug=debug)
+    else:
+        draw_front(config, trials, pareto, baselines, folder, notes, debug=debug, validation=validation)
+    if early is not None:
+        early.collect(folder, notes, debug=debug)
+    else:
+        draw_search_independent(config, smap, signals, folder, notes, debug=debug)
+
+
+def draw_front(
+    config: StudyConfig,
+    trials: pd.DataFrame,
+    pareto: pd.DataFrame,
+    baselines: pd.DataFrame,
+    folder: Path,
+    notes: list[str],
+    *,
+    debug: bool,
+    validation: Mapping[str, Any] | None = None,
+) -> None:
+    """The figures of the search's answer: cost against error, and positions and types on the front.
+
+    They read the trials, the front and the baselines but none of the robustness
+    columns, so they can be drawn while those are computed.  A figure that fails
+    is a line in ``notes`` (raised with ``debug``).
+    """
+    from .early import try_figure
+    from .figures import plot_pareto, plot_position_type_frequency
 
     def attempt(what: str, fn: Callable[[], Any]) -> None:
         try_figure(what, fn, notes, debug=debug)
@@ -259,8 +293,3 @@ def _figures(
         "position_type_frequency",
         lambda: plot_position_type_frequency(pareto, folder / "position_type_frequency.png", types=config.space.types, positions=config.space.positions),
     )
-
-    if early is not None:
-        early.collect(folder, notes, debug=debug)
-    else:
-        draw_search_independent(config, smap, signals, folder, notes, debug=debug)
