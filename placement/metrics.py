@@ -427,7 +427,9 @@ def split_metrics(
 
     The inner loop scores each sensor set on every split of the pool; one pass over
     the concatenated test rows replaces a call per split (the same values, to
-    rounding, and the same :class:`MetricWarning` per split).
+    rounding, and the same :class:`MetricWarning` per split).  A split whose true
+    force is constant has no NRMSE and no R² (NaN), decided on its range, where
+    :func:`force_metrics`' rounding of the mean may leave a meaningless R².
 
     Parameters
     ----------
