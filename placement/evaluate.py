@@ -96,7 +96,7 @@ import warnings
 from collections import Counter, OrderedDict
 from dataclasses import dataclass, field, fields
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 import pandas as pd
@@ -382,6 +382,19 @@ def _count_warnings(record: list[warnings.WarningMessage], into: Counter) -> Non
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
+#: The evaluator whose passages forked processes extract (set only while
+#: :meth:`Evaluator.extract_passages` runs; a forked child reads its copy).
+_FORK_SOURCE: Any = None
+
+
+def _passage_job(key: tuple[str, str, int]) -> tuple[tuple[str, str, int], "_Block | None"]:
+    """One passage in a forked child of :meth:`Evaluator.extract_passages`; None if it raised."""
+    try:
+        return key, _FORK_SOURCE._passage(*key)
+    except Exception:  # left to the first use, which raises it where the set is named
+        return key, None
+
+
 def _nanmean_stack(stack: np.ndarray) -> np.ndarray:
     """Mean over axis 0 of the finite entries; NaN where there are none (no RuntimeWarning)."""
     finite = np.isfinite(stack)
@@ -626,6 +639,49 @@ class Evaluator:
         block = _Block(tuple(names), values, counts)
         self._passages[key] = block
         return block
+
+    def extract_passages(self, channels: Iterable[tuple[str, str, int]], *, processes: int = 1) -> int:
+        """Measure and extract, ahead of the search, every passage these channels can need.
+
+        A set's channels are otherwise measured and extracted on first use, in the
+        main thread, between fits.  Given every (position, response, largest count)
+        the search space can reach, the passages are made here at once, in
+        ``processes`` forked processes side by side (Linux; elsewhere, or with one
+        process, in this one), and the search finds them cached; search workers
+        forked afterwards inherit them.  Each passage is the same deterministic
+        computation from its own seed wherever it runs, so the features are the
+        same bit for bit.  A passage that fails is left to its first use, which
+        raises the error there.
+
+        Returns
+        -------
+        int
+            Passages made here (those not cached already).
+        """
+        import multiprocessing as mp
+        import sys
+
+        ks = (lambda c: range(int(c))) if self.settings.noise else (lambda c: (-1,) if int(c) > 0 else ())
+        keys = sorted({(p, r, k) for p, r, c in channels for k in ks(c)} - set(self._passages))
+        if not keys:
+            return 0
+        forks = sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
+        if processes <= 1 or len(keys) == 1 or not forks:
+            for key in keys:
+                with contextlib.suppress(Exception):  # raised again at first use
+                    self._passage(*key)
+            return len(keys)
+        global _FORK_SOURCE
+        _FORK_SOURCE = self
+        try:
+            with mp.get_context("fork").Pool(min(int(processes), len(keys))) as pool:
+                for key, block in pool.imap_unordered(_passage_job, keys, chunksize=2):
+                    if block is not None:
+                        block.values.setflags(write=False)  # unpickled arrays are writeable
+                        self._passages[key] = block
+        finally:
+            _FORK_SOURCE = None
+        return len(keys)
 
     def _extract(
         self, curves: np.ndarray, position: str, response: str, sd: np.ndarray | None, counts: Counter

@@ -293,32 +293,45 @@ def run_study(
         f"{sensitivity_text} ({timings['sensitivity']:.1f} s)"
     )
 
-    # The figures that need no trial (sensitivity maps, signal sweeps) are drawn by a
-    # child process while the search runs; leaving this block stops it and cleans up.
-    with EarlyFigures(config, smap, signals, debug=debug) as early:
-        # 3. evaluator and objective -----------------------------------------------------
-        catalog = config.catalog()
-        baselines = config.baseline_sets()
-        evaluator = build_evaluator(config, signals, indices, workers=options.workers)
-        objective = search.Objective(
-            evaluator,
-            space,
-            catalog,
-            metric_names=config.metric_names(),
-            budget=config.search.budget,
-            max_mre=config.search.max_mre,
-            extras=robustness.SearchExtras.from_config(config),
-        )
-        validation: dict[str, Any] | None = None
-        if evaluator.validation.size:
-            validation = {
-                "n_pool": int(evaluator.pool.size),
-                "n_validation": int(evaluator.validation.size),
-                "scheme": _pool_scheme(config, evaluator.closed_form),
-                "n_bootstrap": int(config.evaluation.n_bootstrap),
-                "confidence": float(config.evaluation.confidence),
-            }
+    # 3. evaluator and objective -----------------------------------------------------
+    catalog = config.catalog()
+    baselines = config.baseline_sets()
+    evaluator = build_evaluator(config, signals, indices, workers=options.workers)
+    objective = search.Objective(
+        evaluator,
+        space,
+        catalog,
+        metric_names=config.metric_names(),
+        budget=config.search.budget,
+        max_mre=config.search.max_mre,
+        extras=robustness.SearchExtras.from_config(config),
+    )
+    validation: dict[str, Any] | None = None
+    if evaluator.validation.size:
+        validation = {
+            "n_pool": int(evaluator.pool.size),
+            "n_validation": int(evaluator.validation.size),
+            "scheme": _pool_scheme(config, evaluator.closed_form),
+            "n_bootstrap": int(config.evaluation.n_bootstrap),
+            "confidence": float(config.evaluation.confidence),
+        }
 
+    if stored is None:
+        # Every passage the space can reach, measured and extracted ahead on every core
+        # (the search would otherwise extract each on first use, in its main thread);
+        # workers forked for the search inherit them.
+        from .fitting import available_cores
+
+        t = time.perf_counter()
+        reach = space.channels(catalog)
+        n_ahead = evaluator.extract_passages(reach, processes=available_cores())
+        timings["features"] = time.perf_counter() - t
+        say(f"features: {n_ahead} passages of {len(reach)} channels measured ahead ({timings['features']:.1f} s)")
+
+    # The figures that need no trial (sensitivity maps, signal sweeps) are drawn by a
+    # child process while the search runs (started after the features, which take every
+    # core); leaving this block stops it and cleans up.
+    with EarlyFigures(config, smap, signals, debug=debug) as early:
         # 4. storage and search (the first writes) -----------------------------------
         out = config.results_dir()
         made_out = prepare_results_dir(out)

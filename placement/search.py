@@ -178,6 +178,17 @@ class SearchSpace:
         """A stable text of the encoding; a resumed study must have the same one."""
         return json.dumps({k: repr(v) for k, v in self.distributions().items()}, sort_keys=True)
 
+    def channels(self, catalog: SensorCatalog) -> list[tuple[str, str, int]]:
+        """(position, response, largest count) of every channel a set of this space can read."""
+        most: dict[tuple[str, str], int] = {}
+        for p, t in self.cells:
+            if self.max_count[p] < 1:
+                continue
+            for axes in self.axes[t]:
+                for r in Placement(p, t, tuple(int(a) for a in axes), self.max_count[p]).responses(catalog):
+                    most[(p, r)] = max(most.get((p, r), 0), self.max_count[p])
+        return [(p, r, c) for (p, r), c in most.items()]
+
     # coding ------------------------------------------------------------------
     def decode(self, params: Mapping[str, Any]) -> SensorSet:
         """The sensor set of a parameter vector (cells with count 0 are empty)."""

@@ -490,3 +490,21 @@ def test_a_feature_source_reads_the_validation_block_only(signals):
     assert np.array_equal(np.isnan(part[val]), np.isnan(full[val]))
     ok = np.isfinite(full[val])
     np.testing.assert_allclose(part[val][ok], full[val][ok], rtol=1e-9, atol=0.0)
+
+
+def test_passages_extracted_ahead_in_processes_equal_those_made_on_first_use(signals):
+    """extract_passages forks processes for the features; the search must find the very same arrays."""
+    settings = _none(validation_fraction=0.25, split="kfold", n_folds=4, n_bootstrap=200)
+    lazy = Evaluator(signals, default_catalog(), settings)
+    ahead = Evaluator(signals, default_catalog(), settings)
+    channels = [("sidewall_r", "A1", 2), ("crown", "U2", 1), ("sidewall_l", "LE1", 2)]
+    assert ahead.extract_passages(channels, processes=2) == 5
+    assert ahead.extract_passages(channels, processes=2) == 0  # all cached now
+    for p, r, c in channels:
+        for k in range(c):
+            a, b = ahead._passages[(p, r, k)], lazy._passage(p, r, k)
+            assert a.names == b.names and a.warnings == b.warnings
+            assert np.array_equal(a.values, b.values, equal_nan=True) and not a.values.flags.writeable
+    s = SensorSet((Placement("sidewall_r", "accelerometer", (1,), 2), Placement("crown", "displacement", (2,), 1)))
+    got, want = ahead.evaluate(s).metrics, lazy.evaluate(s).metrics
+    assert json.dumps(got, sort_keys=True) == json.dumps(want, sort_keys=True)

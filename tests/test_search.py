@@ -77,6 +77,22 @@ def test_space_counts_and_flat_parameters() -> None:
     assert space.n_configurations() == 15**9
 
 
+def test_space_channels_are_exactly_those_its_sets_read() -> None:
+    """Every channel an enumerated set reads, at the largest count it is read with, and no other."""
+    config = parse_config(
+        {"name": "c", "space": {"positions": ["crown", "sidewall_r"], "types": ["accelerometer", "strain_gauge"], "axes": {"accelerometer": ["1", "13"], "strain_gauge": ["2"]}, "max_count": 2}},
+        check_data=False,
+    )
+    space = search.SearchSpace.from_config(config.space)
+    catalog = config.catalog()
+    read: dict[tuple[str, str], int] = {}
+    for s in space.enumerate():
+        for p, r, c in s.channels(catalog):
+            read[(p, r)] = max(read.get((p, r), 0), c)
+    got = {(p, r): c for p, r, c in space.channels(catalog)}
+    assert got == read and len(got) == 6  # A1, A3, LE2 at both positions, counts up to 2
+
+
 def test_enumeration_is_exhaustive_and_distinct() -> None:
     config = parse_config({"name": "e", "space": {"positions": ["crown", "sidewall_r"], "types": ["accelerometer"], "axes": {"accelerometer": ["1", "13"]}, "max_count": 2}}, check_data=False)
     space = search.SearchSpace.from_config(config.space)
