@@ -355,17 +355,36 @@ def variant_signals(signals: Any, rows: np.ndarray, deviations: Mapping[str, flo
     return dataclasses.replace(signals, values=values, forces=forces, derived=derived, conditions=cond)
 
 
+#: (evaluator, sets, model) of the :func:`transfer` running in forked processes.
+_FORK_JOB: Any = None
+
+
+def _variant_scores(evaluator: Any, sets: Mapping[str, SensorSet], deviations: Mapping[str, float], model: Any) -> list[float]:
+    """Every set's transfer MRE (%) on one variant: its validation block simulated, measured and scored."""
+    source = evaluator.with_signals(variant_signals(evaluator.signals, evaluator.validation, deviations, model=model))
+    return [_or_inf(evaluator.score_on(s, source)["mre"]) for s in sets.values()]
+
+
+def _variant_job(deviations: Mapping[str, float]) -> list[float]:
+    evaluator, sets, model = _FORK_JOB
+    return _variant_scores(evaluator, sets, deviations, model)
+
+
 def transfer(
     evaluator: Any,
     sensor_sets: Iterable[SensorSet],
     variants: Sequence[Mapping[str, float]],
     *,
     model: Any = None,
+    processes: int = 1,
 ) -> dict[str, dict[str, float]]:
     """``mre_transfer`` (mean over variants) and ``mre_transfer_worst`` of each set, in %.
 
-    Variants are simulated one at a time (each is a copy of the study's signals) and
-    every set is scored on it, so memory holds one variant whatever their number.
+    Each variant is simulated on its own (the study's signals with the validation
+    block simulated again) and every set is scored on it, so memory holds one
+    variant per process whatever their number.  With ``processes > 1`` (Linux)
+    the variants are shared out among that many forked processes; each is the same
+    deterministic computation wherever it runs, so the scores are the same.
 
     Returns
     -------
@@ -373,14 +392,26 @@ def transfer(
         ``{set key: {"mre_transfer": ..., "mre_transfer_worst": ...}}``; NaN with no
         variant or no validation block.
     """
+    import multiprocessing as mp
+    import sys
+
+    global _FORK_JOB
     sets = {s.key: s for s in sensor_sets}
     scores: dict[str, list[float]] = {k: [] for k in sets}
-    rows = evaluator.validation
-    if rows.size:
-        for deviations in variants:
-            source = evaluator.with_signals(variant_signals(evaluator.signals, rows, deviations, model=model))
-            for k, s in sets.items():
-                scores[k].append(_or_inf(evaluator.score_on(s, source)["mre"]))
+    if evaluator.validation.size and variants and sets:
+        forks = sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
+        if processes > 1 and len(variants) > 1 and forks:
+            _FORK_JOB = (evaluator, sets, model)
+            try:
+                with mp.get_context("fork").Pool(min(int(processes), len(variants))) as pool:
+                    per_variant = pool.map(_variant_job, list(variants), chunksize=1)
+            finally:
+                _FORK_JOB = None
+        else:
+            per_variant = [_variant_scores(evaluator, sets, d, model) for d in variants]
+        for row in per_variant:
+            for k, v in zip(sets, row):
+                scores[k].append(v)
     out = {}
     for k, v in scores.items():
         out[k] = {
@@ -551,7 +582,9 @@ def report_tables(
         if union:
             if log:
                 log(f"robustness: {len(variants)} tire variants x {len(union)} sets")
-            scores = transfer(evaluator, union.values(), variants)
+            from .fitting import available_cores
+
+            scores = transfer(evaluator, union.values(), variants, processes=available_cores())
     pareto = annotate(pareto, evaluator, speed_kmh=speed, variants=variants, scores=scores)
     if len(baselines):
         baselines = annotate(baselines, evaluator, speed_kmh=speed, variants=variants, scores=scores)

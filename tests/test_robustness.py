@@ -253,3 +253,11 @@ def test_annotate_with_shared_transfer_scores_equals_its_own_pass(evaluator) -> 
     again = rb.annotate(frame, evaluator, variants=variants, scores=shared)
     pd.testing.assert_frame_equal(own, again)
     assert math.isfinite(own.at[0, "mre_transfer"]) and own.at[0, "transfer_verdict"] in ("keeps", "nominal-fit")
+
+
+def test_transfer_in_forked_processes_gives_the_same_scores(evaluator) -> None:
+    """The variants shared out among processes: the same numbers as one after the other."""
+    variants = rb.draw_variants(rb.DEFAULT_SPREAD, 3, 5)
+    one = rb.transfer(evaluator, SETS, variants)
+    two = rb.transfer(evaluator, SETS, variants, processes=2)
+    assert one == two and all(math.isfinite(v["mre_transfer"]) for v in one.values())
