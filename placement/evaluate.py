@@ -659,14 +659,14 @@ class Evaluator:
             Passages made here (those not cached already).
         """
         import multiprocessing as mp
-        import sys
+
+        from .fitting import can_fork
 
         ks = (lambda c: range(int(c))) if self.settings.noise else (lambda c: (-1,) if int(c) > 0 else ())
         keys = sorted({(p, r, k) for p, r, c in channels for k in ks(c)} - set(self._passages))
         if not keys:
             return 0
-        forks = sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
-        if processes <= 1 or len(keys) == 1 or not forks:
+        if processes <= 1 or len(keys) == 1 or not can_fork():
             for key in keys:
                 with contextlib.suppress(Exception):  # raised again at first use
                     self._passage(*key)

@@ -21,7 +21,9 @@ calling job through a thread-local list.
 from __future__ import annotations
 
 import contextlib
+import multiprocessing as mp
 import os
+import sys
 import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
@@ -30,7 +32,7 @@ from typing import Any, Iterator, Sequence
 import numpy as np
 from sklearn.base import BaseEstimator, clone
 
-__all__ = ["FitPool", "available_cores"]
+__all__ = ["FitPool", "available_cores", "can_fork"]
 
 _SINK = threading.local()
 
@@ -41,6 +43,15 @@ def available_cores() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):
         return max(1, os.cpu_count() or 1)
+
+
+def can_fork() -> bool:
+    """Whether work can be shared out among forked processes here.
+
+    Linux only: macOS and Windows start processes by spawning, which would pickle
+    the whole study; callers then do the same work in this process.
+    """
+    return sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
 
 
 @contextlib.contextmanager

@@ -393,14 +393,14 @@ def transfer(
         variant or no validation block.
     """
     import multiprocessing as mp
-    import sys
+
+    from .fitting import can_fork
 
     global _FORK_JOB
     sets = {s.key: s for s in sensor_sets}
     scores: dict[str, list[float]] = {k: [] for k in sets}
     if evaluator.validation.size and variants and sets:
-        forks = sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
-        if processes > 1 and len(variants) > 1 and forks:
+        if processes > 1 and len(variants) > 1 and can_fork():
             _FORK_JOB = (evaluator, sets, model)
             try:
                 with mp.get_context("fork").Pool(min(int(processes), len(variants))) as pool:

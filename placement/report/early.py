@@ -21,7 +21,6 @@ import json
 import multiprocessing as mp
 import os
 import shutil
-import sys
 import tempfile
 import traceback
 import warnings
@@ -153,7 +152,9 @@ class ForkedFigures:
 
     def start(self, *, debug: bool = False) -> None:
         """Fork the child (Linux); elsewhere, without figures or with ``debug``, do nothing until :meth:`collect`."""
-        if not self.wanted or debug or "fork" not in mp.get_all_start_methods() or not sys.platform.startswith("linux"):
+        from ..fitting import can_fork
+
+        if not self.wanted or debug or not can_fork():
             return
         self._folder = Path(tempfile.mkdtemp(prefix="placement-figures-"))
         try:
