@@ -382,19 +382,6 @@ def _count_warnings(record: list[warnings.WarningMessage], into: Counter) -> Non
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
-#: The evaluator whose passages forked processes extract (set only while
-#: :meth:`Evaluator.extract_passages` runs; a forked child reads its copy).
-_FORK_SOURCE: Any = None
-
-
-def _passage_job(key: tuple[str, str, int]) -> tuple[tuple[str, str, int], "_Block | None"]:
-    """One passage in a forked child of :meth:`Evaluator.extract_passages`; None if it raised."""
-    try:
-        return key, _FORK_SOURCE._passage(*key)
-    except Exception:  # left to the first use, which raises it where the set is named
-        return key, None
-
-
 def _nanmean_stack(stack: np.ndarray) -> np.ndarray:
     """Mean over axis 0 of the finite entries; NaN where there are none (no RuntimeWarning)."""
     finite = np.isfinite(stack)
@@ -658,29 +645,21 @@ class Evaluator:
         int
             Passages made here (those not cached already).
         """
-        import multiprocessing as mp
-
-        from .fitting import can_fork
+        from .fitting import fork_map
 
         ks = (lambda c: range(int(c))) if self.settings.noise else (lambda c: (-1,) if int(c) > 0 else ())
         keys = sorted({(p, r, k) for p, r, c in channels for k in ks(c)} - set(self._passages))
-        if not keys:
-            return 0
-        if processes <= 1 or len(keys) == 1 or not can_fork():
-            for key in keys:
-                with contextlib.suppress(Exception):  # raised again at first use
-                    self._passage(*key)
-            return len(keys)
-        global _FORK_SOURCE
-        _FORK_SOURCE = self
-        try:
-            with mp.get_context("fork").Pool(min(int(processes), len(keys))) as pool:
-                for key, block in pool.imap_unordered(_passage_job, keys, chunksize=2):
-                    if block is not None:
-                        block.values.setflags(write=False)  # unpickled arrays are writeable
-                        self._passages[key] = block
-        finally:
-            _FORK_SOURCE = None
+
+        def made(key: tuple[str, str, int]) -> _Block | None:
+            try:
+                return self._passage(*key)
+            except Exception:  # left to the first use, which raises it where the set is named
+                return None
+
+        for key, block in zip(keys, fork_map(made, keys, processes)):
+            if block is not None:
+                block.values.setflags(write=False)  # unpickled arrays are writeable
+                self._passages[key] = block
         return len(keys)
 
     def _extract(

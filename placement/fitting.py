@@ -27,12 +27,12 @@ import sys
 import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any, Iterator, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 from sklearn.base import BaseEstimator, clone
 
-__all__ = ["FitPool", "available_cores", "can_fork"]
+__all__ = ["FitPool", "available_cores", "can_fork", "fork_map"]
 
 _SINK = threading.local()
 
@@ -52,6 +52,33 @@ def can_fork() -> bool:
     the whole study; callers then do the same work in this process.
     """
     return sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
+
+
+#: The function :func:`fork_map` runs; set while its pool exists, so forked children inherit it.
+_FORKED: Callable[[Any], Any] | None = None
+
+
+def _call_forked(item: Any) -> Any:
+    return _FORKED(item)  # type: ignore[misc]
+
+
+def fork_map(fn: Callable[[Any], Any], items: Sequence[Any], processes: int) -> list[Any]:
+    """``[fn(x) for x in items]``, shared out among up to ``processes`` forked processes.
+
+    ``fn`` is not pickled: the children are forked with it (and whatever it reads,
+    e.g. an evaluator and its caches) in their memory; only the items and the
+    results travel.  With one process, one item or no fork (:func:`can_fork`) it
+    runs here.  Results come back in the order of ``items``.
+    """
+    global _FORKED
+    if processes <= 1 or len(items) <= 1 or not can_fork():
+        return [fn(x) for x in items]
+    _FORKED = fn
+    try:
+        with mp.get_context("fork").Pool(min(int(processes), len(items))) as pool:
+            return pool.map(_call_forked, list(items), chunksize=1)
+    finally:
+        _FORKED = None
 
 
 @contextlib.contextmanager

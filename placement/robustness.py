@@ -355,19 +355,10 @@ def variant_signals(signals: Any, rows: np.ndarray, deviations: Mapping[str, flo
     return dataclasses.replace(signals, values=values, forces=forces, derived=derived, conditions=cond)
 
 
-#: (evaluator, sets, model) of the :func:`transfer` running in forked processes.
-_FORK_JOB: Any = None
-
-
 def _variant_scores(evaluator: Any, sets: Mapping[str, SensorSet], deviations: Mapping[str, float], model: Any) -> list[float]:
     """Every set's transfer MRE (%) on one variant: its validation block simulated, measured and scored."""
     source = evaluator.with_signals(variant_signals(evaluator.signals, evaluator.validation, deviations, model=model))
     return [_or_inf(evaluator.score_on(s, source)["mre"]) for s in sets.values()]
-
-
-def _variant_job(deviations: Mapping[str, float]) -> list[float]:
-    evaluator, sets, model = _FORK_JOB
-    return _variant_scores(evaluator, sets, deviations, model)
 
 
 def transfer(
@@ -392,23 +383,12 @@ def transfer(
         ``{set key: {"mre_transfer": ..., "mre_transfer_worst": ...}}``; NaN with no
         variant or no validation block.
     """
-    import multiprocessing as mp
+    from .fitting import fork_map
 
-    from .fitting import can_fork
-
-    global _FORK_JOB
     sets = {s.key: s for s in sensor_sets}
     scores: dict[str, list[float]] = {k: [] for k in sets}
     if evaluator.validation.size and variants and sets:
-        if processes > 1 and len(variants) > 1 and can_fork():
-            _FORK_JOB = (evaluator, sets, model)
-            try:
-                with mp.get_context("fork").Pool(min(int(processes), len(variants))) as pool:
-                    per_variant = pool.map(_variant_job, list(variants), chunksize=1)
-            finally:
-                _FORK_JOB = None
-        else:
-            per_variant = [_variant_scores(evaluator, sets, d, model) for d in variants]
+        per_variant = fork_map(lambda d: _variant_scores(evaluator, sets, d, model), list(variants), processes)
         for row in per_variant:
             for k, v in zip(sets, row):
                 scores[k].append(v)

@@ -125,3 +125,14 @@ def test_threads_do_not_change_what_a_study_is():
     space = SearchSpace.from_config(a.space)
     assert config_fingerprint(a, space) == config_fingerprint(b, space)
     assert config_fingerprint(a, space) != config_fingerprint(c, space)
+
+
+def test_fork_map_keeps_the_order_and_runs_in_forked_children_where_it_can() -> None:
+    from placement.fitting import can_fork, fork_map
+
+    parent = os.getpid()
+    base = 10  # read by the children from their forked memory, never pickled
+    got = fork_map(lambda x: (x + base, os.getpid()), list(range(7)), 2)
+    assert [v for v, _ in got] == list(range(10, 17))
+    assert all(pid != parent for _, pid in got) == can_fork()
+    assert fork_map(lambda x: (x, os.getpid()), [1, 2], 1) == [(1, parent), (2, parent)]
