@@ -6,7 +6,11 @@ Baselines, measured here on the same data:
   Gaussian design matrix (the linear solve the inner loop could not do with less);
 * ``naive newrb`` — a direct transcription of MATLAB's ``designrb`` (explicit
   orthogonalisation of every candidate column and a least-squares refit per step),
-  to show what the incremental implementation saves.
+  to show what the incremental implementation saves;
+* ``validate_data`` — the inner loop's call (the study default's ``fit_folds`` with
+  5 folds, then ``predict``) with every input through scikit-learn's
+  ``validate_data``, against the same call on plain float64 arrays, which skips
+  it; the two alternate and the ratio is the median of the pairs.
 
 Data: Q training samples × 30 features uniform on [-1, 1] (the inner loop's size:
 80–200 samples, 10–60 selected features), a smooth target in 3 of the features,
@@ -35,6 +39,7 @@ from threadpoolctl import threadpool_limits
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import placement.estimator as estimator_module  # noqa: E402
 from placement.estimator import STUDY_DEFAULT, RBFNetworkRegressor, gaussian_basis, minmax_scaling  # noqa: E402
 
 
@@ -140,6 +145,31 @@ def _run(args: argparse.Namespace) -> int:
             nrmse = 100.0 * float(np.sqrt(np.mean((est.predict(Xte) - yte) ** 2))) / float(np.ptp(yte))
             print(f"{q:>4} {name:<40} {fit_min * 1e3:>10.3f} {fit_med * 1e3:>10.3f} {pred_min * 1e3:>8.3f} "
                   f"{fit_min / ridge_min:>8.2f} {est.n_centers_:>7d} {est.spread_:>7.3f} {nrmse:>12.2f}")
+        folds = np.array_split(np.arange(q), 5)
+        inner = RBFNetworkRegressor(**STUDY_DEFAULT)
+
+        def call() -> None:
+            inner.fit_folds(Xtr, ytr, folds)
+            inner.predict(Xte)
+
+        plain_check = estimator_module._plain
+        ratios, fast, slow = [], [], []
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            call()
+            t1 = time.perf_counter()
+            estimator_module._plain = lambda a, ndims: False  # every input through validate_data
+            try:
+                call()
+            finally:
+                estimator_module._plain = plain_check
+            t2 = time.perf_counter()
+            fast.append(t1 - t0)
+            slow.append(t2 - t1)
+            ratios.append((t1 - t0) / (t2 - t1))
+        print(f"{q:>4} {'inner-loop call, plain arrays':<40} {min(fast) * 1e3:>10.3f} {statistics.median(fast) * 1e3:>10.3f}")
+        print(f"{q:>4} {'  the same through validate_data':<40} {min(slow) * 1e3:>10.3f} {statistics.median(slow) * 1e3:>10.3f}"
+              f"   plain/validated {statistics.median(ratios):.3f} (median of {len(ratios)} pairs)")
         print()
     return 0
 

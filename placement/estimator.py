@@ -284,6 +284,23 @@ def gaussian_basis(
     return np.exp(_squared_distances(X, centers) * (-_LN2 / spread**2))
 
 
+def _plain(a: object, ndims: tuple[int, ...]) -> bool:
+    """Whether ``a`` is a finite float64 ndarray of one of ``ndims`` with at least one row and column.
+
+    For such arrays scikit-learn's ``validate_data`` changes nothing and only
+    costs time (it is most of a small fit's overhead); anything else goes
+    through it, for its conversions and its error messages.
+    """
+    return (
+        type(a) is np.ndarray
+        and a.dtype == np.float64
+        and a.ndim in ndims
+        and a.shape[0] > 0
+        and (a.ndim == 1 or a.shape[1] > 0)
+        and bool(np.isfinite(a).all())
+    )
+
+
 @functools.lru_cache(maxsize=8)
 def _upper_triangle(q: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     """``np.triu_indices(q, k=1)``, cached: the inner loop fits many networks of one size."""
@@ -1104,7 +1121,12 @@ class RBFNetworkRegressor(RegressorMixin, BaseEstimator):
     def _fit(self, X: ArrayLike, y: ArrayLike, folds: list[NDArray[np.intp]] | None) -> list[NDArray[np.float64]]:
         """:meth:`fit`, and with ``folds`` the held-out predictions of :meth:`fit_folds`."""
         params = self._check_params()
-        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        if _plain(X, (2,)) and _plain(y, (1, 2)) and len(X) == len(y):
+            # What validate_data would record for such arrays (no feature names).
+            self.n_features_in_ = X.shape[1]
+            self.__dict__.pop("feature_names_in_", None)
+        else:
+            X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
         one_d = y.ndim == 1
         T = y.reshape(len(y), -1)
@@ -1259,9 +1281,14 @@ class RBFNetworkRegressor(RegressorMixin, BaseEstimator):
         ndarray, shape (n_samples, n_centers_)
             Basis values in [0, 1]; ``predict(X) == transform_basis(X) @ coef_.T + intercept_``.
         """
+        return self._basis(self._check_X(X))
+
+    def _check_X(self, X: ArrayLike) -> NDArray[np.float64]:
+        """``X`` checked against the fit (validate_data, skipped for a plain array of the fitted width)."""
         check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
-        return self._basis(X)
+        if _plain(X, (2,)) and X.shape[1] == self.n_features_in_ and not hasattr(self, "feature_names_in_"):  # type: ignore[union-attr]
+            return X  # type: ignore[return-value]
+        return validate_data(self, X, reset=False, dtype=np.float64)
 
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
         """Estimate the targets.
@@ -1275,6 +1302,4 @@ class RBFNetworkRegressor(RegressorMixin, BaseEstimator):
         ndarray, shape (n_samples,) or (n_samples, n_outputs)
             In target units; 1-D when the network was fitted on a 1-D ``y``.
         """
-        check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
-        return self._basis(X) @ np.asarray(self.coef_).T + self.intercept_
+        return self._basis(self._check_X(X)) @ np.asarray(self.coef_).T + self.intercept_

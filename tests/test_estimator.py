@@ -699,3 +699,39 @@ def test_fit_folds_refuses_what_has_no_closed_form(params: dict, folds: list) ->
     X, y = _data(30, 2, 1, seed=3)
     with pytest.raises(ConfigError, match="fit_folds"):
         RBFNetworkRegressor(**params).fit_folds(X, y, folds)
+
+
+# ---------------------------------------------------------------------- input checks
+
+
+def test_plain_arrays_skip_validation_and_give_what_validated_input_gives() -> None:
+    """A finite float64 ndarray bypasses validate_data; the fit and predictions are the same as from a list."""
+    import pandas as pd
+
+    rng = np.random.default_rng(4)
+    X = rng.normal(size=(40, 3))
+    y = np.sin(X[:, 0]) + X[:, 1] ** 2
+    folds = [np.arange(0, 40, 4), np.arange(1, 40, 4)]
+    plain = RBFNetworkRegressor(**STUDY_DEFAULT)
+    listed = RBFNetworkRegressor(**STUDY_DEFAULT)
+    held_plain = plain.fit_folds(X, y, folds)
+    held_listed = listed.fit_folds(X.tolist(), y.tolist(), folds)
+    assert plain.n_features_in_ == listed.n_features_in_ == 3
+    assert np.array_equal(plain.coef_, listed.coef_) and plain.intercept_ == listed.intercept_
+    assert all(np.array_equal(a, b) for a, b in zip(held_plain, held_listed))
+    Xt = rng.normal(size=(7, 3))
+    assert np.array_equal(plain.predict(Xt), listed.predict(Xt.tolist()))
+    # What validate_data refuses is still refused, with its message.
+    bad = X.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        RBFNetworkRegressor(**STUDY_DEFAULT).fit(bad, y)
+    with pytest.raises(ValueError, match="NaN"):
+        plain.predict(bad[:5])
+    with pytest.raises(ValueError, match="3 features"):
+        plain.predict(Xt[:, :2])
+    # A refit on a plain array forgets the feature names of an earlier DataFrame fit, as validate_data does.
+    named = RBFNetworkRegressor(**STUDY_DEFAULT).fit(pd.DataFrame(X, columns=["a", "b", "c"]), y)
+    assert list(named.feature_names_in_) == ["a", "b", "c"]
+    named.fit(X, y)
+    assert not hasattr(named, "feature_names_in_")
