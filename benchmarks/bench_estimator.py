@@ -10,7 +10,8 @@ Baselines, measured here on the same data:
 * ``validate_data`` — the inner loop's call (the study default's ``fit_folds`` with
   5 folds, then ``predict``) with every input through scikit-learn's
   ``validate_data``, against the same call on plain float64 arrays, which skips
-  it; the two alternate and the ratio is the median of the pairs.
+  it; the two alternate, each going first in every other pair, and the ratio is
+  the median of the pairs.
 
 Data: Q training samples × 30 features uniform on [-1, 1] (the inner loop's size:
 80–200 samples, 10–60 selected features), a smooth target in 3 of the features,
@@ -153,20 +154,27 @@ def _run(args: argparse.Namespace) -> int:
             inner.predict(Xte)
 
         plain_check = estimator_module._plain
-        ratios, fast, slow = [], [], []
-        for _ in range(args.repeats):
-            t0 = time.perf_counter()
-            call()
-            t1 = time.perf_counter()
-            estimator_module._plain = lambda a, ndims: False  # every input through validate_data
+
+        def timed(validated: bool) -> float:
+            if validated:
+                estimator_module._plain = lambda a, ndims: False  # every input through validate_data
             try:
+                t0 = time.perf_counter()
                 call()
+                return time.perf_counter() - t0
             finally:
                 estimator_module._plain = plain_check
-            t2 = time.perf_counter()
-            fast.append(t1 - t0)
-            slow.append(t2 - t1)
-            ratios.append((t1 - t0) / (t2 - t1))
+
+        ratios, fast, slow = [], [], []
+        for i in range(args.repeats):
+            # Each goes first in every other pair, so neither gains from the order.
+            if i % 2:
+                s, f = timed(True), timed(False)
+            else:
+                f, s = timed(False), timed(True)
+            fast.append(f)
+            slow.append(s)
+            ratios.append(f / s)
         print(f"{q:>4} {'inner-loop call, plain arrays':<40} {min(fast) * 1e3:>10.3f} {statistics.median(fast) * 1e3:>10.3f}")
         print(f"{q:>4} {'  the same through validate_data':<40} {min(slow) * 1e3:>10.3f} {statistics.median(slow) * 1e3:>10.3f}"
               f"   plain/validated {statistics.median(ratios):.3f} (median of {len(ratios)} pairs)")

@@ -288,8 +288,8 @@ def _plain(a: object, ndims: tuple[int, ...]) -> bool:
     """Whether ``a`` is a finite float64 ndarray of one of ``ndims`` with at least one row and column.
 
     For such arrays scikit-learn's ``validate_data`` changes nothing and only
-    costs time (it is most of a small fit's overhead); anything else goes
-    through it, for its conversions and its error messages.
+    costs time, paid on every fit and prediction of the inner loop; anything
+    else goes through it, for its conversions and its error messages.
     """
     return (
         type(a) is np.ndarray
