@@ -166,9 +166,9 @@ class MeanRegressor(RegressorMixin, BaseEstimator):
 def _forget(ev: Evaluator) -> None:
     """Drop cached results and fits (keep the channel features) so a pass can be timed again."""
     ev._results.clear()
-    ev._fits.clear()
-    ev._validated.clear()
-    ev._pool_models.clear()
+    ev._scorer.fits.clear()
+    ev._validation.validated.clear()
+    ev._scorer.pool_models.clear()
 
 
 def speed(signals, indices, n_sets: int, n_cold: int, repeats: int) -> list[tuple[str, str, int, float, float]]:
@@ -208,9 +208,9 @@ def speed(signals, indices, n_sets: int, n_cold: int, repeats: int) -> list[tupl
         elif features is None:
             for ss in warm_sets:  # channel features cached, as in a long study
                 ev.feature_table(ss)
-            features = (ev._passages, ev._blocks)
+            features = (ev._measured.passages, ev._measured.blocks)
         else:  # the same measured features (same seed), shared rather than extracted again
-            ev._passages, ev._blocks = features
+            ev._measured.passages, ev._measured.blocks = features
         best = math.inf
         for _ in range(repeats):
             _forget(ev)

@@ -61,7 +61,7 @@ def main() -> None:
         ev = pipeline.build_evaluator(config, signals, indices)
         t = time.perf_counter()
         ev.extract_passages(reach, processes=processes)
-        return time.perf_counter() - t, ev._passages  # noqa: SLF001 - the benchmark checks them
+        return time.perf_counter() - t, ev._measured.passages  # noqa: SLF001 - the benchmark checks them
 
     ev = pipeline.build_evaluator(config, signals, indices)
     ev.extract_passages(reach, processes=args.processes)

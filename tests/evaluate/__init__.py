@@ -1,0 +1,1 @@
+"""Tests of placement.evaluate, one file per module of the package."""
