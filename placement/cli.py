@@ -24,9 +24,16 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from pathlib import Path
 from typing import Sequence
 
+import pandas as pd
+
+from .config import load_config
+from .data import read_long_csv
 from .errors import PlacementError, PlacementWarning
+from .outputs import check_out_path, prepare_results_dir
+from .runs import write_run_tables
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 
@@ -64,12 +71,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def run_design(study: str, output: str | None = None) -> int:
     """Write the run tables of ``study`` (see :mod:`placement.runs`); prints what was written."""
-    from pathlib import Path
-
-    from .config import load_config
-    from .outputs import check_out_path, prepare_results_dir
-    from .runs import write_run_tables
-
     # The study's own data and runs are not needed to list the runs to make.
     config = load_config(study, check_data=False)
     if output is None:
@@ -94,8 +95,6 @@ def _first_line(exc: BaseException) -> str:
 
 
 def _run_import(args: argparse.Namespace) -> int:
-    from .data import read_long_csv
-
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PlacementWarning)
         signals = read_long_csv(args.signals, args.conditions, checks=not args.no_checks, progress=False if args.no_progress else None)
@@ -128,8 +127,6 @@ _OPTIONAL_NOTES: dict[str, str] = {
 
 def _optional_column_notes(conditions_csv: str) -> list[str]:
     """A note per optional conditions column the export lacks, saying what that changes."""
-    import pandas as pd
-
     try:
         header = set(pd.read_csv(conditions_csv, nrows=0).columns)
     except (OSError, ValueError):

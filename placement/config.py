@@ -23,6 +23,7 @@ design, the three sensor sets of the paper as baselines, an NSGA-II search).
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import re
 import reprlib
@@ -47,11 +48,16 @@ from pydantic import (
     model_validator,
 )
 
+from .data import load_dataset
+from .designs import make_design
 from .errors import ConfigError, DataError
+from .estimator import RBFNetworkRegressor
 from .outputs import check_out_path
 from .paper import PAPER_BASELINES
 from .names import CONDITION_COLUMNS, FORCES, POSITIONS, RESPONSES
+from .sensitivity import LogNormal, Normal, Uniform, design, match_design_runs
 from .sensors import Placement, SensorCatalog, SensorSet, SensorType, default_catalog
+from .tire import TireModel
 
 __all__ = [
     "StudyConfig",
@@ -547,10 +553,7 @@ class RobustnessConfig(_Model):
     @field_validator("spread")
     @classmethod
     def _known_parameters(cls, value: dict[str, Any]) -> dict[str, Any]:
-        import dataclasses
-
         from .robustness import CONDITION_KEYS
-        from .tire import TireModel
 
         names = [f.name for f in dataclasses.fields(TireModel) if f.type in ("float", float)] + list(CONDITION_KEYS)
         for k, spec in value.items():
@@ -814,8 +817,6 @@ class StudyConfig(_Model):
 
     def distributions(self) -> dict[str, Any]:
         """The sensitivity inputs as ``placement.sensitivity`` distributions."""
-        from .sensitivity import LogNormal, Normal, Uniform
-
         out: dict[str, Any] = {}
         for name, spec in self.sensitivity.inputs.items():
             if isinstance(spec, UniformInput):
@@ -1095,10 +1096,6 @@ def _check_robustness(config: StudyConfig) -> None:
 def _check_estimator(params: Mapping[str, Any]) -> None:
     if not params:
         return
-    try:
-        from .estimator import RBFNetworkRegressor
-    except ImportError:  # the estimator validates its own parameters at fit time
-        return
     valid = RBFNetworkRegressor().get_params()
     for key in params:
         if key not in valid:
@@ -1118,8 +1115,6 @@ def _check_data(config: StudyConfig) -> None:
             raise ConfigError("data.path: required when data.source is 'dataset'; give the .npz file written by Signals.save()")
         if "name" in data.model_fields_set or data.design.options:
             pass  # a design next to a dataset is ignored; documented, not an error
-        from .data import load_dataset
-
         try:
             signals = load_dataset(data.path)
         except DataError as exc:
@@ -1153,8 +1148,6 @@ def _check_data(config: StudyConfig) -> None:
     else:
         if data.path is not None:
             raise ConfigError("data.path: only used when data.source is 'dataset', got a path with source 'model'; set source: dataset or remove path")
-        from .designs import make_design
-
         try:
             make_design(data.design.name, **data.design.options)
         except ConfigError as exc:
@@ -1173,9 +1166,6 @@ def _check_sensitivity_runs(config: StudyConfig) -> None:
         return
     if not sens.path:
         raise ConfigError("sensitivity.path: required with source: dataset; give the .npz of your runs of the nodes in mdrm_runs.csv (placement design)")
-    from .data import load_dataset
-    from .sensitivity import design, match_design_runs
-
     try:
         runs = load_dataset(sens.path)
         match_design_runs(runs, design(config.distributions(), n_nodes=sens.n_nodes), source=sens.path)

@@ -59,6 +59,7 @@ from tqdm.auto import tqdm
 
 from . import importing
 from .errors import DataError
+from .features import measurable_geometry
 from .names import (
     CONDITION_COLUMNS,
     DERIVED_COLUMNS,
@@ -802,8 +803,6 @@ def read_long_csv(
     nan = np.full(len(conds), np.nan)
     given = {c: cond[c].to_numpy(dtype=float) for c in DERIVED_COLUMNS if c in cond}
     derived = pd.DataFrame({c: given.get(c, nan) for c in DERIVED_COLUMNS})
-    from .features import measurable_geometry  # local: keeps this module free of scipy
-
     derived[["spin_rad_s", "liner_radius_m"]] = measurable_geometry(derived, conditions)[["spin_rad_s", "liner_radius_m"]].to_numpy()
     return Signals(
         values=values,

@@ -10,6 +10,7 @@ trial by trial, is the exception by design: it is what a resumed run continues).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -17,13 +18,25 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
+import optuna
 import pandas as pd
 
+from . import robustness, search
 from .config import StudyConfig
+from .data import load_dataset
 from .errors import ConfigError, PlacementError, PlacementWarning
+from .evaluate import Evaluator, EvaluatorSettings, feature_indices
+from .fitting import available_cores
+from .names import NOMINAL_LINER_RADIUS_M, RATED_CONTACT_HALF_LENGTH_M
 from .outputs import check_results_dir, discard_results_dir, prepare_results_dir
+from .report.early import EarlyFigures, ForkedFigures
+from .report.writer import ReportInput, draw_front, report_tables, write_reports
+from .runs import study_design
 from .search import WorkerOptions
-from .storage import StorageSpec
+from .seeds import study_seeds
+from .sensitivity import design, match_design_runs, sensitivity_map, simulate_design
+from .storage import StorageSpec, resolve
+from .tire import TireModel
 
 __all__ = ["StudyResult", "load_data", "build_evaluator", "run_study", "REPORT_FILES"]
 
@@ -80,20 +93,14 @@ class StudyResult:
 
 
 def _model() -> Any:
-    from .tire import TireModel
-
     return TireModel()
 
 
 def load_data(config: StudyConfig) -> tuple[Any, str]:
     """The training/test signals and a one-line description of their source."""
     if config.data.source == "dataset":
-        from .data import load_dataset
-
         signals = load_dataset(config.data.path)  # type: ignore[arg-type]
         return signals, f"dataset {Path(str(config.data.path)).name}, {len(signals)} conditions"
-    from .runs import study_design
-
     conditions = study_design(config)
     signals = _model().simulate(conditions, n_samples=config.data.n_samples)
     return signals, f"embedded tire model, design '{config.data.design.name}' with {len(signals)} conditions"
@@ -106,12 +113,8 @@ def sensitivity_runs(config: StudyConfig) -> tuple[Any, str]:
     (``placement design`` lists them) and matches them to the nodes; otherwise the
     embedded model simulates them.
     """
-    from .sensitivity import design, match_design_runs, simulate_design
-
     d = design(config.distributions(), n_nodes=config.sensitivity.n_nodes)
     if config.sensitivity.source == "dataset":
-        from .data import load_dataset
-
         path = str(config.sensitivity.path)
         runs = match_design_runs(load_dataset(path), d, source=Path(path).name)
         return runs, f"MDRM runs from your dataset {Path(path).name} ({d.n_runs} runs)"
@@ -126,10 +129,6 @@ def _map_geometry(runs: Any) -> Any:
     it reads the true contact length where the runs carry it; runs without one
     (most exports) are cut at the rated contact length and nominal liner radius.
     """
-    import dataclasses
-
-    from .names import NOMINAL_LINER_RADIUS_M, RATED_CONTACT_HALF_LENGTH_M
-
     derived = runs.derived.copy()
     a = derived["contact_half_length_m"].to_numpy(dtype=float)
     r = derived["liner_radius_m"].to_numpy(dtype=float)
@@ -142,8 +141,6 @@ def _map_geometry(runs: Any) -> Any:
 
 def evaluation_threads(config: StudyConfig, workers: int = 1) -> int:
     """Threads of one evaluator: ``evaluation.threads``, or with ``auto`` the cores per worker process."""
-    from .fitting import available_cores
-
     threads = config.evaluation.threads
     return max(1, available_cores() // max(1, workers)) if threads == "auto" else int(threads)
 
@@ -154,9 +151,6 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
     ``workers`` is the number of search processes that will share the machine
     (``--workers``), for ``evaluation.threads: auto``.
     """
-    from .evaluate import Evaluator, EvaluatorSettings
-    from .seeds import study_seeds
-
     s = config.sensitivity
     e = config.evaluation
     seeds = study_seeds(config.seed)
@@ -244,13 +238,6 @@ def run_study(
     StorageFault
         The storage failed during the search (exit status 1 on the command line).
     """
-    import optuna
-
-    from . import robustness, search
-    from .report.early import EarlyFigures, ForkedFigures
-    from .report.writer import ReportInput, draw_front, report_tables, write_reports
-    from .storage import resolve
-
     say = log or (lambda _msg: None)
     timings: dict[str, float] = {}
     t_start = time.perf_counter()
@@ -274,9 +261,6 @@ def run_study(
     # 2. sensitivity: indices for selection, the map for the report ------------
     t = time.perf_counter()
     distributions = config.distributions()
-    from .evaluate import feature_indices
-    from .sensitivity import sensitivity_map
-
     n_nodes = config.sensitivity.n_nodes
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PlacementWarning)
@@ -320,8 +304,6 @@ def run_study(
         # Every passage the space can reach, measured and extracted ahead on every core
         # (the search would otherwise extract each on first use, in its main thread);
         # workers forked for the search inherit them.
-        from .fitting import available_cores
-
         t = time.perf_counter()
         reach = space.channels(catalog)
         n_ahead = evaluator.extract_passages(reach, processes=available_cores())

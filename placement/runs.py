@@ -38,7 +38,10 @@ import numpy as np
 import pandas as pd
 
 from .config import StudyConfig
+from .designs import DESIGNS, make_design
 from .names import CONDITION_COLUMNS, POSITIONS, RATED_CONDITIONS, RESPONSES
+from .seeds import study_seeds
+from .sensitivity import design
 
 __all__ = ["study_design", "mdrm_runs_table", "training_runs_table", "write_run_tables", "RUN_FILES"]
 
@@ -52,9 +55,6 @@ def study_design(config: StudyConfig) -> pd.DataFrame:
     A sampled design (one whose own default seed is a number) draws from the
     study's ``design`` seed stream unless the study file fixes its seed.
     """
-    from .designs import DESIGNS, make_design
-    from .seeds import study_seeds
-
     options = dict(config.data.design.options)
     default_seed = inspect.signature(DESIGNS[config.data.design.name]).parameters.get("seed")
     if default_seed is not None and isinstance(default_seed.default, int) and "seed" not in options:
@@ -64,8 +64,6 @@ def study_design(config: StudyConfig) -> pd.DataFrame:
 
 def mdrm_runs_table(config: StudyConfig) -> pd.DataFrame:
     """The MDRM design of ``sensitivity.inputs`` at ``sensitivity.n_nodes`` Gauss nodes, one row per run."""
-    from .sensitivity import design
-
     d = design(config.distributions(), n_nodes=config.sensitivity.n_nodes)
     conditions = d.conditions.loc[:, list(CONDITION_COLUMNS)]
     names = list(d.names)

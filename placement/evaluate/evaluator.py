@@ -18,6 +18,7 @@ from typing import Any, Iterable
 import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator, clone
+from threadpoolctl import ThreadpoolController
 
 from ..data import Signals
 from ..designs import splits as make_splits
@@ -171,8 +172,6 @@ class Evaluator:
         self._results: dict[str, EvaluationResult] = {}
         self._blas: Any = None
         if s.blas_threads is not None:
-            from threadpoolctl import ThreadpoolController
-
             self._blas = ThreadpoolController()  # inspecting the loaded libraries once; limit() is then cheap
 
     # ----------------------------------------------------------------- set-up

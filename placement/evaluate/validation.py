@@ -18,6 +18,7 @@ from collections import Counter
 
 import numpy as np
 import pandas as pd
+from scipy.stats import norm
 
 from ..errors import PlacementWarning
 from ..metrics import METRIC_NAMES, bootstrap_mre, bootstrap_weights, force_metrics, predictive_weights, split_metrics
@@ -128,8 +129,6 @@ class BlockValidation:
         front's validated errors fall inside.  A single split (no fold spread)
         gives the bootstrap part alone; the lower bound is never below 0.
         """
-        from scipy.stats import norm
-
         boot = bootstrap_mre(oof, self.pool_boot, level=self.settings.confidence)
         score = metrics["mre"]
         z = float(norm.ppf(0.5 + 0.5 * self.settings.confidence))

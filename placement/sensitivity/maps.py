@@ -50,7 +50,7 @@ import pandas as pd
 
 from ..data import Signals
 from ..errors import ConfigError, DataError
-from ..names import POSITIONS, RATED_CONDITIONS, RESPONSES, SUB_AREAS
+from ..names import CONDITION_COLUMNS, POSITIONS, RATED_CONDITIONS, RESPONSES, SUB_AREAS
 from .distributions import Uniform
 from .mdrm import Design, MDRMResult, analyze, design
 
@@ -408,8 +408,6 @@ def simulate_design(
     DataError
         Signals whose rows are not the design runs.
     """
-    from ..names import CONDITION_COLUMNS
-
     conditions = design_.conditions.loc[:, list(CONDITION_COLUMNS)]
     given_signals = signals is not None
     if signals is None:
@@ -478,8 +476,6 @@ def match_design_runs(signals: Signals, design_: Design, *, source: str = "the r
         One line naming the first run that is missing (with the nearest row and
         the column that is off, and the tolerance) or matched twice.
     """
-    from ..names import CONDITION_COLUMNS
-
     want = design_.conditions.loc[:, list(CONDITION_COLUMNS)].to_numpy(dtype=float)
     have = signals.conditions.loc[:, list(CONDITION_COLUMNS)].to_numpy(dtype=float)
     spread = np.ptp(want, axis=0)
@@ -551,8 +547,6 @@ def sensitivity_map(
     SensitivityMap
         ``to_frame()`` has 189 rows per input for a full model.
     """
-    from ..names import CONDITION_COLUMNS
-
     inputs = tire_inputs() if inputs is None else dict(inputs)
     unknown = [k for k in inputs if k not in CONDITION_COLUMNS]
     if unknown:
