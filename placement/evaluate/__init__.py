@@ -33,10 +33,10 @@ search pool, which every split, fit and usable-feature test reads, and the
 validation block, which only the fit of each target on the whole pool is
 scored on (``mre_validation`` with a bootstrap interval over validation
 conditions; with ``fold_models="pool"`` it is the same fit whose layer, blind
-to each split's test targets in turn, gives the pool score).  The pool score ``mre`` comes with ``mre_pool_sd`` (its spread over
-folds) and ``mre_pool_lo``/``mre_pool_hi``, the range it predicts for the
-validated error (:meth:`validation.BlockValidation.pool_interval
-<placement.evaluate.validation.BlockValidation.pool_interval>`).
+to each split's test targets in turn, gives the pool score).  The pool score ``mre`` comes with ``mre_pool_sd`` (its
+spread over folds) and ``mre_pool_lo``/``mre_pool_hi``, the range it predicts for
+the validated error
+(:meth:`~placement.evaluate.validation.BlockValidation.pool_interval`).
 
 Measurement model
 -----------------

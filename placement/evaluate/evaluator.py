@@ -126,8 +126,9 @@ class Evaluator:
     ConfigError
         Missing indices for MDRM selection, indices without a driving input's
         column, bad estimator parameters, or too few conditions for the split.
+    DataError
+        Non-finite target forces, or (with noise) a condition without wheel spin.
     """
-
 
     def __init__(
         self,
@@ -163,6 +164,8 @@ class Evaluator:
                 n, kind=s.split, test_fraction=s.test_fraction, n_repeats=s.n_repeats, n_folds=s.n_folds, seed=s.seed
             )
         ]
+        # The parts in the order their checks report: a bad estimator before bad
+        # indices, bad indices before a condition without wheel spin.
         self._estimator = self._make_estimator(estimator)
         self._closed_form = s.fold_models == "pool" and bool(getattr(self._estimator, "closed_form_folds", False))
         self._scorer = PoolScorer(s, self._y, self._pool, self._val, self._splits, self._estimator, self._closed_form)
