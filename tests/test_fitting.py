@@ -86,8 +86,8 @@ def test_evaluator_with_threads_gives_identical_results():
     # With the closed-form folds (the default) that is one fit per target, in one batch.
     batches: list[int] = []
     for name in ("fit_many", "fit_folds_many"):
-        method = getattr(two._fitter, name)
-        setattr(two._fitter, name, lambda template, jobs, method=method: batches.append(len(jobs)) or method(template, jobs))
+        method = getattr(two._scorer.fitter, name)
+        setattr(two._scorer.fitter, name, lambda template, jobs, method=method: batches.append(len(jobs)) or method(template, jobs))
     two.evaluate(SensorSet.from_responses({"crown": ["A1", "A3"], "rim_l": ["U2"]}))
     assert two.closed_form and batches[0] == len(two.settings.targets) and not any(batches[1:]), batches
 
