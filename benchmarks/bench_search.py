@@ -106,6 +106,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from placement import search  # noqa: E402
+from placement.columns import ATTR_KEY  # noqa: E402
 from placement.storage import resolve  # noqa: E402
 from placement.config import StudyConfig, parse_config  # noqa: E402
 from placement.errors import ConfigError, PlacementWarning  # noqa: E402
@@ -436,7 +437,7 @@ def run_sampler(land: Landscape, spec: str, seed: int, n_trials: int, storage: s
     trials = sorted(out.study.get_trials(deepcopy=False), key=lambda t: t.number)
     nan = (float("nan"),) * len(cfg.metric_names())
     values = np.array([t.values if t.values is not None else nan for t in trials], dtype=float).reshape(len(trials), -1)
-    keys = [str(t.user_attrs.get(search.ATTR_KEY, "")) for t in trials]
+    keys = [str(t.user_attrs.get(ATTR_KEY, "")) for t in trials]
     return values, keys, out.seconds / max(1, out.n_run)
 
 
@@ -724,7 +725,7 @@ def run_optuna_method(land: FullLandscape, sampler: str, seed: int, n_trials: in
         warnings.simplefilter("ignore")
         out = search.run_search(cfg, objective, spec=resolve("memory", results_dir="."), baselines=land.baselines, sparse=land.sparse, progress=False)
     trials = sorted(out.study.get_trials(deepcopy=False), key=lambda t: t.number)
-    return [str(t.user_attrs.get(search.ATTR_KEY, "")) for t in trials]
+    return [str(t.user_attrs.get(ATTR_KEY, "")) for t in trials]
 
 
 def run_greedy(land: FullLandscape, *, backward: bool, max_evaluations: int) -> list[str]:
@@ -732,13 +733,14 @@ def run_greedy(land: FullLandscape, *, backward: bool, max_evaluations: int) -> 
 
     Forward: from the empty set, evaluate every forward move (one sensor reading one
     axis, one axis more, one sensor more) and step to the largest drop of log10 MRE
-    per euro (:func:`placement.moves.efficiency`); stop when none lowers the error.
+    per euro (:func:`placement.search.samplers.greedy.efficiency`); stop when none lowers the error.
     Backward (``backward=True``): after each forward step, evaluate every backward
     move (one placement, axis or sensor less) and step to the one with the lowest
     error while it is not worse than the current set's (a channel made redundant by
     the last addition), never to a set already on the path.
     """
-    from placement.moves import EMPTY_MRE_PCT, backward_neighbours, efficiency, forward_neighbours
+    from placement.search.moves import backward_neighbours, forward_neighbours
+    from placement.search.samplers.greedy import EMPTY_MRE_PCT, efficiency
 
     order: list[str] = []
 

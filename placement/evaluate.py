@@ -121,7 +121,7 @@ __all__ = [
 ]
 
 _DRIVING_DEFAULT: dict[str, tuple[str, ...]] = {"Fx": ("slip_ratio",), "Fy": ("slip_angle_deg",), "Fz": ("load_N",)}
-_WARNING_CLASSES = ("FeatureWarning", "SensitivityWarning", "MeasurementWarning")
+from .columns import WARNING_CLASSES as _WARNING_CLASSES  # noqa: E402 - the one definition (placement.columns)
 #: Where the pool score's held-out predictions come from (``EvaluatorSettings.fold_models``).
 FOLD_MODELS = ("pool", "refit")
 #: Pool fits kept for reuse (a set's validation and ``score_on`` of the latest sets); older ones are refitted.

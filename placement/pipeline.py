@@ -19,6 +19,7 @@ from typing import Any, Callable
 import numpy as np
 import pandas as pd
 
+from .columns import ATTR_KEY
 from .config import StudyConfig
 from .errors import ConfigError, PlacementError, PlacementWarning
 from .outputs import check_results_dir, discard_results_dir, prepare_results_dir
@@ -222,7 +223,7 @@ def run_study(
         Run no trial: the reports of the stored study (a missing study is refused
         before any work).  The data, the feature indices and the evaluator are
         still built: the robustness columns of the front and the baselines refit
-        their sets (``placement.robustness.report_tables``), and baselines the
+        their sets (``placement.robustness.annotate_front_and_baselines``), and baselines the
         search never reached are evaluated, as after a search.
     fresh : bool
         Delete a stored study of the same name first instead of resuming it.
@@ -373,7 +374,7 @@ def run_study(
 
         # 5. reports -------------------------------------------------------------------
         all_trials = outcome.study.get_trials(deepcopy=False)
-        reached = {t.user_attrs.get(search.ATTR_KEY) for t in search.counted_trials(all_trials)}
+        reached = {t.user_attrs.get(ATTR_KEY) for t in search.counted_trials(all_trials)}
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", PlacementWarning)
             # Baselines the search did not reach (fewer trials than enqueued): evaluated
@@ -413,7 +414,7 @@ def run_study(
         # The front's figures need none of the robustness columns: drawn beside them.
         with ForkedFigures(front_figures, wanted=config.report.figures, debug=debug) as front:
             # The robustness columns refit the front's and the baselines' sets (fallbacks, tire variants).
-            tables.pareto, tables.baselines, facts["robustness"] = robustness.report_tables(config, evaluator, tables.pareto, tables.baselines, log=say)
+            tables.pareto, tables.baselines, facts["robustness"] = robustness.annotate_front_and_baselines(config, evaluator, tables.pareto, tables.baselines, log=say)
             reports = write_reports(data, out, tables=tables, timings=timings, started=t_start, debug=debug, early=early, front=front)
         say(f"reports: {len(reports.files)} files in {out} ({time.perf_counter() - t:.1f} s)")
         return StudyResult(

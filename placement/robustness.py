@@ -63,8 +63,12 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from .columns import ROBUSTNESS_COLUMNS, SEARCH_VALUES
 from .errors import ConfigError
+from .fitting import available_cores, fork_map
 from .names import NOMINAL_ROLLING_RADIUS_M
+from .report.tables import mark_dominance
+from .seeds import study_seeds
 from .sensors import Placement, SensorCatalog, SensorSet, default_catalog
 
 __all__ = [
@@ -84,6 +88,7 @@ __all__ = [
     "transfer",
     "SearchExtras",
     "annotate",
+    "annotate_front_and_baselines",
     "ROBUSTNESS_COLUMNS",
 ]
 
@@ -91,20 +96,6 @@ __all__ = [
 #: estimating zero force.  Only the search sees it; the tables write ``inf``.
 NO_ESTIMATE_MRE_PCT: float = 100.0
 
-#: Objective names of the study file whose value the search reads from another
-#: metric: the pool score, never the validated one (the search never sees the block).
-SEARCH_VALUES: dict[str, str] = {"mre_one_lost": "mre_one_lost_pool"}
-
-#: Columns :func:`annotate` adds to ``pareto.csv`` and ``baselines.csv``.
-ROBUSTNESS_COLUMNS: tuple[str, ...] = (
-    "update_hz",
-    "mre_one_lost",
-    "mre_one_lost_mean",
-    "lost_worst",
-    "mre_transfer",
-    "mre_transfer_worst",
-    "transfer_verdict",
-)
 
 
 @dataclass(frozen=True)
@@ -170,15 +161,10 @@ def set_from_key(key: str) -> SensorSet:
     ConfigError
         A key that is not of that form.
     """
-    placements = []
-    for part in str(key).split("|"):
-        try:
-            position, sensor, rest = part.split(":")
-            axes, count = rest.split("x")
-            placements.append(Placement(position, sensor, tuple(int(a) for a in axes), int(count)))
-        except (ValueError, ConfigError):
-            raise ConfigError(f"robustness: {key!r} is not a sensor-set key such as 'crown:accelerometer:13x1'") from None
-    return SensorSet(tuple(placements))
+    try:
+        return SensorSet.from_key(key)
+    except ConfigError:
+        raise ConfigError(f"robustness: {key!r} is not a sensor-set key such as 'crown:accelerometer:13x1'") from None
 
 
 def _label(p: Placement) -> str:
@@ -383,7 +369,6 @@ def transfer(
         ``{set key: {"mre_transfer": ..., "mre_transfer_worst": ...}}``; NaN with no
         variant or no validation block.
     """
-    from .fitting import fork_map
 
     sets = {s.key: s for s in sensor_sets}
     scores: dict[str, list[float]] = {k: [] for k in sets}
@@ -518,7 +503,7 @@ def annotate(
     return out
 
 
-def report_tables(
+def annotate_front_and_baselines(
     config: Any,
     evaluator: Any,
     pareto: pd.DataFrame,
@@ -539,9 +524,6 @@ def report_tables(
         ``speed_kmh``, ``variants`` (drawn), ``transfer`` (why not, when not
         computed, else ``""``), ``max_mre_one_lost``, ``min_update_hz``.
     """
-    from .report.tables import mark_dominance
-    from .seeds import study_seeds
-
     n = int(config.robustness.variants)
     why = ""
     variants: list[dict[str, float]] = []
@@ -562,8 +544,6 @@ def report_tables(
         if union:
             if log:
                 log(f"robustness: {len(variants)} tire variants x {len(union)} sets")
-            from .fitting import available_cores
-
             scores = transfer(evaluator, union.values(), variants, processes=available_cores())
     pareto = annotate(pareto, evaluator, speed_kmh=speed, variants=variants, scores=scores)
     if len(baselines):

@@ -240,6 +240,30 @@ class SensorSet:
         """Canonical key, identical for identical configurations: ``crown:U:2x1|sidewall_r:A:13x1``."""
         return "|".join(f"{p.position}:{p.sensor}:{''.join(map(str, p.axes))}x{p.count}" for p in self.placements) or "empty"
 
+    @classmethod
+    def from_key(cls, key: str) -> "SensorSet":
+        """The sensor set of a :attr:`key` (``position:type:AXESxCOUNT|…``, or ``empty``).
+
+        The inverse of :attr:`key`: ``SensorSet.from_key(s.key) == s``.
+
+        Raises
+        ------
+        ConfigError
+            A key that is not of that form, or names an unknown position or bad axes.
+        """
+        text = str(key)
+        if text == "empty":
+            return cls(())
+        placements = []
+        for part in text.split("|"):
+            try:
+                position, sensor, rest = part.split(":")
+                axes, count = rest.split("x")
+                placements.append(Placement(position, sensor, tuple(int(a) for a in axes), int(count)))
+            except (ValueError, ConfigError):
+                raise ConfigError(f"{key!r} is not a sensor-set key such as 'crown:accelerometer:13x1'") from None
+        return cls(tuple(placements))
+
     def describe(self, catalog: SensorCatalog | None = None) -> str:
         """Words for a design meeting: ``sidewall_r: accelerometer [A1, A3] ×1; crown: ...``."""
         catalog = catalog or default_catalog()

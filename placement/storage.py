@@ -65,6 +65,7 @@ import optuna
 from optuna.storages.journal import BaseJournalBackend, JournalFileBackend
 from optuna.trial import FrozenTrial, TrialState
 
+from . import optuna_compat as compat
 from .errors import ConfigError, StorageFault
 
 __all__ = [
@@ -766,17 +767,17 @@ def fail_lost_trials(
         failed first is skipped, so each lost trial is retried once).
     """
     failed = []
-    storage = study._storage  # noqa: SLF001 - the public Study has no state setter
+    storage = compat.study_storage(study)  # the public Study has no state setter
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         if not is_lost(t):
             continue
         try:
-            if not storage.set_trial_state_values(t._trial_id, state=TrialState.FAIL):  # noqa: SLF001
+            if not storage.set_trial_state_values(compat.trial_id(t), state=TrialState.FAIL):
                 continue
         except optuna.exceptions.UpdateFinishedTrialError:
             continue
         failed.append(t.number)
-        frozen = storage.get_trial(t._trial_id)  # noqa: SLF001
+        frozen = storage.get_trial(compat.trial_id(t))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=max_retry)(study, frozen)

@@ -245,7 +245,7 @@ def _dashboard_detail(storage: optuna.storages.BaseStorage, study_id: int) -> di
 
 
 def test_annotate_with_shared_transfer_scores_equals_its_own_pass(evaluator) -> None:
-    """report_tables scores the front and the baselines in one pass over the variants: the same columns."""
+    """annotate_front_and_baselines scores the front and the baselines in one pass over the variants: the same columns."""
     variants = rb.draw_variants(rb.DEFAULT_SPREAD, 2, 11)
     frame = pd.DataFrame({"config_key": [SETS[0].key, "empty"], "mre_validation_hi": [50.0, np.nan]})
     own = rb.annotate(frame, evaluator, variants=variants)

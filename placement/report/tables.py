@@ -36,7 +36,11 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from ..robustness import ROBUSTNESS_COLUMNS
+from ..columns import ROBUSTNESS_COLUMNS, SEARCH_VALUES, WARNING_CLASSES
+from ..errors import ConfigError
+from ..pareto import non_dominated_mask
+from ..sensors import SensorSet
+from ..storage import retried_numbers
 
 __all__ = [
     "METRIC_ORDER",
@@ -57,9 +61,6 @@ __all__ = [
 
 #: Per-target metrics in column order (each as ``<metric>_<F>``).
 METRIC_ORDER: tuple[str, ...] = ("mre", "nrmse", "mae", "rmse", "max_abs_error", "r2", "n_excluded", "n_features")
-# One placement of SensorSet.key: position:type:axes x count.
-_KEY_PART = re.compile(r"^([a-z_]+):([a-z_]+):([123]+)x(\d+)$")
-_WARNING_CLASSES = ("FeatureWarning", "SensitivityWarning", "MeasurementWarning")
 
 #: The combined validated error column (per cent); its interval is ``<VALIDATION>_lo`` / ``_hi``.
 VALIDATION = "mre_validation"
@@ -84,8 +85,6 @@ def objective_column(objective: str) -> str:
     ``mre_one_lost`` is searched on its fallbacks' pool score ``mre_one_lost_pool``
     (``placement.robustness.SEARCH_VALUES``); every other objective is its own column.
     """
-    from ..robustness import SEARCH_VALUES
-
     return SEARCH_VALUES.get(objective, objective)
 
 
@@ -96,8 +95,6 @@ def validated_column(objective: str) -> str:
     ``mre_one_lost``, which is the validated one-lost error (its pool score is
     :func:`objective_column`).
     """
-    from ..robustness import SEARCH_VALUES
-
     if objective in SEARCH_VALUES:
         return objective
     if objective == "mre":
@@ -200,6 +197,16 @@ def _f(value: Any) -> float:
         return float("nan")
 
 
+def _placements(key: Any) -> tuple[Any, ...]:
+    """The placements of a ``config_key``; none for a trial without a set (``""``, ``empty``)."""
+    if not key:
+        return ()
+    try:
+        return SensorSet.from_key(str(key)).placements
+    except ConfigError:  # not a set's key: a row without sensors rather than no report
+        return ()
+
+
 def trial_row(attrs: Mapping[str, Any], *, targets: Sequence[str]) -> dict[str, Any]:
     """One table row from a trial's user attributes (see ``placement.search``).
 
@@ -238,15 +245,14 @@ def trial_row(attrs: Mapping[str, Any], *, targets: Sequence[str]) -> dict[str, 
     row["feasible"] = bool(attrs.get("feasible", False))
     row["config_key"] = key
     row["description"] = attrs.get("description", "")
-    parts = [_KEY_PART.match(p) for p in str(key).split("|")]
-    parts = [m for m in parts if m is not None]
-    row["n_sensors"] = int(sum(int(m.group(4)) for m in parts))
-    row["n_channels"] = int(sum(len(m.group(3)) for m in parts))
+    placements = _placements(key)
+    row["n_sensors"] = int(sum(p.count for p in placements))
+    row["n_channels"] = int(sum(len(p.axes) for p in placements))
     for f in targets:
         row[f"fallback_{f}"] = bool(fallback.get(f, False)) if f in fallback else None
         row[f"features_{f}"] = " ".join(features.get(f, []))
     row["n_dropped_features"] = _f(metrics.get("n_dropped_features"))
-    for w in _WARNING_CLASSES:
+    for w in WARNING_CLASSES:
         row[f"warnings_{w}"] = int(warns.get(w, 0) or 0)
     row["eval_time_s"] = _f(timings.get("total"))
     row["reason"] = attrs.get("reason", "")
@@ -266,8 +272,6 @@ def trials_frame(trials: Iterable[Any], *, targets: Sequence[str]) -> pd.DataFra
     ``config_key`` and ``reason`` ``lost: …``, whatever it had written before,
     so that it counts neither as an evaluation nor as an undefined error.
     """
-    from ..storage import retried_numbers
-
     trials = list(trials)
     lost = retried_numbers(trials)
     rows = []
@@ -294,11 +298,10 @@ def trials_frame(trials: Iterable[Any], *, targets: Sequence[str]) -> pd.DataFra
 
 
 def non_dominated(points: np.ndarray) -> np.ndarray:
-    """Mask of the rows no other row dominates (all objectives minimised).
+    """Mask of the rows no other row dominates (all objectives minimised), the reports' rule.
 
-    Row ``j`` dominates row ``i`` when it is no worse in every objective and
-    strictly better in one.  Identical rows do not dominate each other, so both
-    stay.
+    Identical rows do not dominate each other, so both stay
+    (:func:`placement.pareto.non_dominated_mask` with ``duplicates="all"``).
 
     Parameters
     ----------
@@ -309,31 +312,7 @@ def non_dominated(points: np.ndarray) -> np.ndarray:
     -------
     ndarray of bool, shape (n,)
     """
-    p = np.asarray(points, dtype=float)
-    if p.ndim != 2:
-        raise ValueError(f"points: expected shape (n, m), got {p.shape}")
-    n = len(p)
-    if n == 0:
-        return np.zeros(0, dtype=bool)
-    if p.shape[1] == 2:
-        # O(n log n) sweep: sort by the first objective, then the second; a point is
-        # dominated iff an earlier point (cost ≤) has a strictly smaller second
-        # value, or an equal second value with a strictly smaller first value.
-        order = np.lexsort((p[:, 1], p[:, 0]))
-        keep = np.zeros(n, dtype=bool)
-        best = math.inf
-        best_first = math.inf
-        for i in order:
-            c, e = p[i]
-            if e < best:
-                keep[i] = True
-                best, best_first = e, c
-            elif e == best and c == best_first:
-                keep[i] = True
-        return keep
-    le = (p[None, :, :] <= p[:, None, :]).all(axis=2)
-    lt = (p[None, :, :] < p[:, None, :]).any(axis=2)
-    return ~(le & lt).any(axis=1)
+    return non_dominated_mask(points, duplicates="all")
 
 
 def pareto_frame(trials: pd.DataFrame, *, objectives: Sequence[str]) -> pd.DataFrame:

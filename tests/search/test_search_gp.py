@@ -17,7 +17,7 @@ import yaml
 
 from placement.run import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_gp_sampler_runs_a_study_past_its_random_start(tmp_path: Path) -> None:

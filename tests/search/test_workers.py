@@ -37,7 +37,7 @@ from placement import storage as pst
 from placement.seeds import STREAMS, study_seeds, worker_seed
 from placement.errors import ConfigError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 N_TRIALS = 14
 
 # --------------------------------------------------------------------- helpers

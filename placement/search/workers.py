@@ -2,7 +2,7 @@
 
 optuna is already a distributed engine: a shared storage and any number of
 processes that ask it for trials.  Each worker process here runs the search
-engine, :func:`placement.search.work`, the same function a one-worker run calls
+engine, :func:`placement.search.engine.work`, the same function a one-worker run calls
 in its own process; this module has no search logic of its own.  What it adds:
 
 Start
@@ -41,10 +41,13 @@ from typing import Any, Sequence
 
 import optuna
 
-from .config import StudyConfig
-from .errors import MachineFault, PlacementError, StorageFault
-from .search import Best, EngineJob, EngineStats, Objective, WorkerOptions, claim_serials, counted_trials, local_owner_dead, work
-from .storage import ATTR_WORKER, StorageSpec, StudyLock, dispose, fail_lost_trials
+from .. import optuna_compat as compat
+from ..config import StudyConfig
+from ..errors import MachineFault, PlacementError, PlacementWarning, StorageFault
+from ..storage import ATTR_WORKER, StorageSpec, StudyLock, dispose, fail_lost_trials
+from .engine import Best, EngineJob, EngineStats, WorkerOptions, work
+from .objective import Objective, counted_trials
+from .study import claim_serials, local_owner_dead
 
 __all__ = ["supervise"]
 
@@ -55,8 +58,6 @@ def _child_main(job: EngineJob, results: Any) -> None:
     code = 0
     try:
         with warnings.catch_warnings():
-            from .errors import PlacementWarning
-
             warnings.simplefilter("ignore", PlacementWarning)
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             stats = work(job)
@@ -151,12 +152,12 @@ def supervise(
         p.start()
         procs[serial] = (p, f"{host}:{p.pid}:{serial}")
 
-    dispose(study._storage)  # noqa: SLF001 - no pooled connection may cross the fork
+    dispose(compat.study_storage(study))  # no pooled connection may cross the fork
     for s in serials:
         start(s)
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        from tqdm.auto import tqdm  # lazy: only a launcher that draws a bar needs it
 
         bar = tqdm(total=max(0, n_target - n_before), desc=f"{config.name} ×{options.workers}", unit="trial", dynamic_ncols=True, leave=True)
 

@@ -1,4 +1,4 @@
-"""Sparse moves and the local-search sampler (placement.moves)."""
+"""Sparse moves, the greedy path and the local-search sampler (placement.search.moves, placement.search.samplers)."""
 
 from __future__ import annotations
 
@@ -13,9 +13,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from placement import moves, search
+from placement import columns, pareto, search
+from placement.search import moves
+from placement.search.samplers import greedy, local
 from placement.config import AXIS_SUBSETS, SpaceConfig, parse_config
-from placement.moves import LocalSearchSampler, Neighbour, neighbours
+from placement.search.moves import Neighbour, neighbours
+from placement.search.samplers.local import LocalSearchSampler
 from placement.names import POSITIONS
 from placement.sensors import Placement, SensorCatalog, SensorSet
 
@@ -147,10 +150,10 @@ def test_single_sensor_sets_and_random_sparse() -> None:
 
 def test_non_dominated_mask_and_efficiency() -> None:
     pts = np.array([[1.0, 5.0], [2.0, 3.0], [2.0, 3.0], [3.0, 4.0], [4.0, 1.0]])
-    np.testing.assert_array_equal(moves.non_dominated_mask(pts), [True, True, False, False, True])
-    assert moves.efficiency(10.0, 0.0, 1.0, 10.0) == pytest.approx(0.1, abs=1e-12)
-    assert moves.efficiency(1.0, 0.0, 10.0, 10.0) == pytest.approx(-0.1, abs=1e-12)
-    assert moves.efficiency(1.0, 0.0, float("nan"), 10.0) == -math.inf
+    np.testing.assert_array_equal(pareto.non_dominated_mask(pts), [True, True, False, False, True])
+    assert greedy.efficiency(10.0, 0.0, 1.0, 10.0) == pytest.approx(0.1, abs=1e-12)
+    assert greedy.efficiency(1.0, 0.0, 10.0, 10.0) == pytest.approx(-0.1, abs=1e-12)
+    assert greedy.efficiency(1.0, 0.0, float("nan"), 10.0) == -math.inf
 
 
 def _front_by_definition(p: np.ndarray) -> list[bool]:
@@ -172,8 +175,8 @@ _OBJECTIVE_VALUES = st.sampled_from([0.0, -0.0, 1.0, 2.0, 2.5, 3.0, math.inf, -m
 @given(st.lists(st.tuples(_OBJECTIVE_VALUES, _OBJECTIVE_VALUES), max_size=30))
 def test_two_objective_front_by_sorting_equals_the_pairwise_one(rows: list[tuple[float, float]]) -> None:
     p = np.array(rows, dtype=float).reshape(-1, 2)
-    fast = moves.non_dominated_mask(p)
-    np.testing.assert_array_equal(fast, moves._non_dominated_general(p))
+    fast = pareto.non_dominated_mask(p)
+    np.testing.assert_array_equal(fast, pareto._pairwise(p, keep_ties=False))
     np.testing.assert_array_equal(fast, _front_by_definition(p))
 
 
@@ -182,7 +185,7 @@ def test_two_objective_front_by_sorting_equals_the_pairwise_one(rows: list[tuple
 def test_front_of_three_objectives_or_with_nan_is_the_pairwise_one(rows: list[tuple[float, ...]], m: int) -> None:
     # the last column carries NaN into 1, 2 or 3 objectives; a NaN row neither dominates nor is dominated
     p = np.array(rows, dtype=float).reshape(-1, 4)[:, 4 - m :]
-    np.testing.assert_array_equal(moves.non_dominated_mask(p), _front_by_definition(p))
+    np.testing.assert_array_equal(pareto.non_dominated_mask(p), _front_by_definition(p))
 
 
 @settings(max_examples=60, deadline=None)
@@ -190,24 +193,24 @@ def test_front_of_three_objectives_or_with_nan_is_the_pairwise_one(rows: list[tu
 def test_added_channels_by_key_is_added_channels_per_neighbour(case: tuple[search.SearchSpace, SensorSet]) -> None:
     space, origin = case
     fwd = moves.forward_neighbours(origin, space, CATALOG)
-    by_key = moves.added_channels_by_key(origin, fwd, CATALOG)
-    assert by_key == {n.key: moves.added_channels(origin, n.sensor_set, CATALOG) for n in fwd}
+    by_key = greedy.added_channels_by_key(origin, fwd, CATALOG)
+    assert by_key == {n.key: greedy.added_channels(origin, n.sensor_set, CATALOG) for n in fwd}
     assert all(by_key[n.key] for n in fwd), "a forward move adds a channel"
 
 
 def test_greedy_state_replays_the_path() -> None:
     space = search.SearchSpace.from_config(SpaceConfig(positions=["crown"], types=["accelerometer"], max_count=1))
     # the first step needs every single sensor
-    state = moves.greedy_forward_state({}, space, CATALOG)
+    state = greedy.greedy_forward_state({}, space, CATALOG)
     assert state.proposal is not None and state.proposal.key == "crown:accelerometer:1x1" and not state.path
     scores = {"crown:accelerometer:1x1": 10.0, "crown:accelerometer:2x1": 20.0, "crown:accelerometer:3x1": 5.0}
-    state = moves.greedy_forward_state(scores, space, CATALOG, pending=["crown:accelerometer:13x1"])
+    state = greedy.greedy_forward_state(scores, space, CATALOG, pending=["crown:accelerometer:13x1"])
     assert [s.key for s in state.path] == ["crown:accelerometer:3x1"]
     assert state.proposal is not None and state.proposal.key == "crown:accelerometer:23x1"
     scores.update({"crown:accelerometer:23x1": 6.0})
-    assert moves.greedy_forward_state(scores, space, CATALOG, pending=["crown:accelerometer:13x1"]).waiting
+    assert greedy.greedy_forward_state(scores, space, CATALOG, pending=["crown:accelerometer:13x1"]).waiting
     scores.update({"crown:accelerometer:13x1": 5.5})
-    assert moves.greedy_forward_state(scores, space, CATALOG).finished  # no addition lowers 5 %
+    assert greedy.greedy_forward_state(scores, space, CATALOG).finished  # no addition lowers 5 %
 
 
 # -------------------------------------------------------------------- the sampler
@@ -245,15 +248,15 @@ class SyntheticObjective:
 
     def __call__(self, trial: optuna.Trial) -> tuple[float, float]:
         s = self.space.suggest(trial)
-        trial.set_user_attr(search.ATTR_KEY, s.key)
+        trial.set_user_attr(columns.ATTR_KEY, s.key)
         m = synthetic_mre(s, self.info)
-        trial.set_user_attr(search.ATTR_FEASIBLE, bool(math.isfinite(m)))
+        trial.set_user_attr(columns.ATTR_FEASIBLE, bool(math.isfinite(m)))
         trial.set_user_attr("mre", None if not math.isfinite(m) else m)
         return s.cost(CATALOG), m
 
 
 def _keys(study: optuna.Study) -> list[str]:
-    return [t.user_attrs[search.ATTR_KEY] for t in study.get_trials(deepcopy=False) if search.ATTR_KEY in t.user_attrs]
+    return [t.user_attrs[columns.ATTR_KEY] for t in study.get_trials(deepcopy=False) if columns.ATTR_KEY in t.user_attrs]
 
 
 def _study(storage: Any, space: search.SearchSpace, seed: int, name: str = "s") -> optuna.Study:
@@ -328,15 +331,15 @@ def test_two_processes_sharing_a_journal_study(tmp_path: Path) -> None:
 def _read_from_scratch(trials: list[optuna.trial.FrozenTrial], space: search.SearchSpace, exclude_trial: int) -> Any:
     """The sampler's reading of a study's trials (in number order), as it was before it kept finished ones."""
     decode = LocalSearchSampler(space, CATALOG)._decode
-    seen = moves._Seen({}, {}, {}, {})
+    seen = local._Seen({}, {}, {}, {})
     for t in trials:
         if t.number == exclude_trial:
             continue
         finished = t.state in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL)
         decoded = decode(t, space)
-        key = t.user_attrs.get(search.ATTR_KEY) or (decoded[0] if decoded else None)
+        key = t.user_attrs.get(columns.ATTR_KEY) or (decoded[0] if decoded else None)
         if key is None and not finished:
-            key = t.system_attrs.get(moves.PROPOSAL_ATTR)
+            key = t.system_attrs.get(local.PROPOSAL_ATTR)
         if key is None:
             continue
         if decoded is not None and decoded[0] == key:
@@ -345,9 +348,9 @@ def _read_from_scratch(trials: list[optuna.trial.FrozenTrial], space: search.Sea
             if t.state in (optuna.trial.TrialState.RUNNING, optuna.trial.TrialState.WAITING):
                 seen.pending[key] = min(seen.pending.get(key, t.number), t.number)
             continue
-        feasible = t.state == optuna.trial.TrialState.COMPLETE and t.values is not None and bool(t.user_attrs.get(search.ATTR_FEASIBLE, True))
+        feasible = t.state == optuna.trial.TrialState.COMPLETE and t.values is not None and bool(t.user_attrs.get(columns.ATTR_FEASIBLE, True))
         feasible = feasible and all(float(c) <= 0 for c in t.constraints.values())
-        mre = moves._combined_mre(t) if feasible else math.inf
+        mre = local._combined_mre(t) if feasible else math.inf
         if key not in seen.scores or mre < seen.scores[key]:
             seen.scores[key] = mre
         if feasible and t.values is not None and all(math.isfinite(v) for v in t.values):
@@ -359,7 +362,7 @@ def _read_from_scratch(trials: list[optuna.trial.FrozenTrial], space: search.Sea
 
 def _rival_from_scratch(trials: list[optuna.trial.FrozenTrial], key: str, number: int) -> bool:
     return any(
-        t.number != number and (t.system_attrs.get(moves.PROPOSAL_ATTR) == key or t.user_attrs.get(search.ATTR_KEY) == key)
+        t.number != number and (t.system_attrs.get(local.PROPOSAL_ATTR) == key or t.user_attrs.get(columns.ATTR_KEY) == key)
         for t in trials
     )
 
@@ -407,10 +410,10 @@ def test_kept_reading_equals_a_reading_from_scratch_when_trials_finish_out_of_or
             other = str(rng.choice([p.key for p in pool]))
             key = other if s is None or rng.random() < 0.15 else s.key
             if s is not None or rng.random() < 0.5:
-                trial.set_user_attr(search.ATTR_KEY, key)
+                trial.set_user_attr(columns.ATTR_KEY, key)
             mre = float(rng.choice([1.0, 2.0, 3.0]))
             trial.set_user_attr("mre", mre if rng.random() < 0.9 else None)
-            trial.set_user_attr(search.ATTR_FEASIBLE, bool(rng.random() < 0.85))
+            trial.set_user_attr(columns.ATTR_FEASIBLE, bool(rng.random() < 0.85))
             if rng.random() < 0.2:
                 trial.set_constraint("budget", float(rng.choice([-1.0, 1.0])))
             fate = rng.random()
@@ -427,7 +430,7 @@ def test_kept_reading_equals_a_reading_from_scratch_when_trials_finish_out_of_or
                 study.enqueue_trial(space.encode(pool[0]))
             trial = study.ask()
             if rng.random() < 0.8:  # the proposal is written before the parameters (and may differ)
-                storage.set_trial_system_attr(trial._trial_id, moves.PROPOSAL_ATTR, str(rng.choice([p.key for p in pool])))
+                storage.set_trial_system_attr(trial._trial_id, local.PROPOSAL_ATTR, str(rng.choice([p.key for p in pool])))
             if rng.random() < 0.9:
                 space.suggest(trial)
             running.append(trial)
@@ -450,7 +453,7 @@ def test_space_is_read_from_the_trials_when_not_given() -> None:
 def _log_hv(points: list[tuple[float, float]], ref: tuple[float, float]) -> float:
     p = np.array(points, dtype=float).reshape(-1, 2)
     p = p[np.isfinite(p).all(axis=1)]
-    p = p[moves.non_dominated_mask(p)]
+    p = p[pareto.non_dominated_mask(p)]
     q = np.column_stack([p[:, 0], np.log10(p[:, 1])])
     q = q[(q[:, 0] < ref[0]) & (q[:, 1] < ref[1])]
     q = q[np.lexsort((q[:, 1], q[:, 0]))]
@@ -481,12 +484,12 @@ def test_local_search_reaches_the_exhaustive_front_ahead_of_random() -> None:
     assert np.mean(local) > np.mean(rand) + 0.02, (local, rand)
 
 
-def _drive(space: search.SearchSpace, table: dict[str, float], default: float, **options: Any) -> tuple[moves.GreedyState, list[str]]:
+def _drive(space: search.SearchSpace, table: dict[str, float], default: float, **options: Any) -> tuple[greedy.GreedyState, list[str]]:
     """Run the greedy state machine to its end, scoring each proposal from ``table`` (else ``default``)."""
     scores: dict[str, float] = {}
     asked: list[str] = []
     for _ in range(500):
-        state = moves.greedy_forward_state(scores, space, CATALOG, **options)
+        state = greedy.greedy_forward_state(scores, space, CATALOG, **options)
         if state.proposal is None:
             return state, asked
         asked.append(state.proposal.key)

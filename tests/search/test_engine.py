@@ -29,7 +29,7 @@ from placement.pipeline import build_evaluator, load_data
 from placement.seeds import STREAMS, study_seeds, worker_seed
 from placement.storage import ATTR_WORKER, BufferedJournal, resolve, storage_fault
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def study_file(folder: Path, name: str, *, n_trials: int = 14, design: dict | None = None, seed: int = 0) -> Path:
@@ -51,7 +51,7 @@ def finished(trials: pd.DataFrame) -> pd.DataFrame:
 def test_one_process_and_two_workers_run_the_same_engine(tmp_path: Path) -> None:
     """Every trial carries the engine's owner mark: in this process, then in two children.
 
-    ``study.optimize`` (or any loop but :func:`placement.search.work`) would leave
+    ``study.optimize`` (or any loop but :func:`placement.search.engine.work`) would leave
     no owner; a two-worker run that ran in the launcher would carry its pid.
     """
     host = socket.gethostname()

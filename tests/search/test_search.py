@@ -284,7 +284,7 @@ def test_record_returns_the_finished_trial_as_stored(responses: dict) -> None:
 
 def test_clean_makes_results_json_safe() -> None:
     raw = {1: [1.5, float("nan"), np.float64(2.0), np.float32(math.inf), np.int64(3), 4, True, np.bool_(False), ("x", None)], "d": {"e": -math.inf}}
-    clean = search._clean(raw)
+    clean = search.objective.json_safe(raw)
     assert clean == {"1": [1.5, None, 2.0, None, 3, 4, True, False, ["x", None]], "d": {"e": None}}
     assert [type(v) for v in clean["1"][:8]] == [float, type(None), float, type(None), int, int, bool, bool]
 
