@@ -249,6 +249,7 @@ def run_study(
 
     from . import robustness, search
     from .report.early import EarlyFigures, ForkedFigures
+    from .report.tables import remark_dominance
     from .report.writer import ReportInput, draw_front, report_tables, write_reports
     from .storage import resolve
 
@@ -415,6 +416,7 @@ def run_study(
         with ForkedFigures(front_figures, wanted=config.report.figures, debug=debug) as front:
             # The robustness columns refit the front's and the baselines' sets (fallbacks, tire variants).
             tables.pareto, tables.baselines, facts["robustness"] = robustness.annotate_front_and_baselines(config, evaluator, tables.pareto, tables.baselines, log=say)
+            tables.baselines = remark_dominance(tables.baselines, tables.pareto, objectives=config.metric_names())
             reports = write_reports(data, out, tables=tables, timings=timings, started=t_start, debug=debug, early=early, front=front)
         say(f"reports: {len(reports.files)} files in {out} ({time.perf_counter() - t:.1f} s)")
         return StudyResult(

@@ -67,7 +67,6 @@ from .columns import ROBUSTNESS_COLUMNS, SEARCH_VALUES
 from .errors import ConfigError
 from .fitting import available_cores, fork_map
 from .names import NOMINAL_ROLLING_RADIUS_M
-from .report.tables import mark_dominance
 from .seeds import study_seeds
 from .sensors import Placement, SensorCatalog, SensorSet, default_catalog
 
@@ -514,8 +513,9 @@ def annotate_front_and_baselines(
     """The front and the baselines with the robustness columns, and the facts for ``summary.md``.
 
     Tire variants are drawn (``robustness.variants`` from ``robustness.spread``, the
-    ``tire_variants`` seed stream) only for a model-source study; the baselines'
-    verdicts are recomputed because their validated one-lost column may be new.
+    ``tire_variants`` seed stream) only for a model-source study.  The baselines'
+    verdicts are the reports' to recompute afterwards (their validated one-lost
+    column may be new: :func:`placement.report.tables.remark_dominance`).
 
     Returns
     -------
@@ -548,8 +548,6 @@ def annotate_front_and_baselines(
     pareto = annotate(pareto, evaluator, speed_kmh=speed, variants=variants, scores=scores)
     if len(baselines):
         baselines = annotate(baselines, evaluator, speed_kmh=speed, variants=variants, scores=scores)
-        keep = [c for c in baselines.columns if not c.startswith(("on_front", "dominated_", "dominance_"))]
-        baselines = mark_dominance(baselines.loc[:, keep], pareto, objectives=config.metric_names())
     facts = {
         "speed_kmh": speed,
         "variants": len(variants),

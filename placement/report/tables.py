@@ -52,6 +52,7 @@ __all__ = [
     "order_columns",
     "features_frame",
     "mark_dominance",
+    "remark_dominance",
     "trial_row",
     "trials_frame",
     "non_dominated",
@@ -448,6 +449,19 @@ def mark_dominance(baselines: pd.DataFrame, pareto: pd.DataFrame, *, objectives:
     if verdicts:
         out["dominated_clearly"] = out["dominated_clearly"].astype("boolean")
     return order_columns(out)
+
+
+def remark_dominance(baselines: pd.DataFrame, pareto: pd.DataFrame, *, objectives: Sequence[str]) -> pd.DataFrame:
+    """:func:`mark_dominance` again, its old verdict columns dropped first.
+
+    For baselines whose compared columns changed after they were first marked (the
+    robustness columns, :func:`placement.robustness.annotate_front_and_baselines`).
+    An empty table is returned as it is.
+    """
+    if not len(baselines):
+        return baselines
+    keep = [c for c in baselines.columns if not c.startswith(("on_front", "dominated_", "dominance_"))]
+    return mark_dominance(baselines.loc[:, keep], pareto, objectives=objectives)
 
 
 def baselines_frame(
