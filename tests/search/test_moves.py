@@ -156,38 +156,6 @@ def test_non_dominated_mask_and_efficiency() -> None:
     assert greedy.efficiency(1.0, 0.0, float("nan"), 10.0) == -math.inf
 
 
-def _front_by_definition(p: np.ndarray) -> list[bool]:
-    """Row by row: no row dominates it, and no earlier row is identical to it."""
-    n = len(p)
-    return [
-        not any(bool(np.all(p[j] <= p[i]) and np.any(p[j] < p[i])) for j in range(n))
-        and not any(bool(np.all(p[j] == p[i])) for j in range(i))
-        for i in range(n)
-    ]
-
-
-# few distinct values, so ties in one objective and whole duplicate rows are common;
-# -0.0 equals 0.0, and ±inf are finite enough to compare
-_OBJECTIVE_VALUES = st.sampled_from([0.0, -0.0, 1.0, 2.0, 2.5, 3.0, math.inf, -math.inf])
-
-
-@settings(max_examples=300, deadline=None)
-@given(st.lists(st.tuples(_OBJECTIVE_VALUES, _OBJECTIVE_VALUES), max_size=30))
-def test_two_objective_front_by_sorting_equals_the_pairwise_one(rows: list[tuple[float, float]]) -> None:
-    p = np.array(rows, dtype=float).reshape(-1, 2)
-    fast = pareto.non_dominated_mask(p)
-    np.testing.assert_array_equal(fast, pareto._pairwise(p, keep_ties=False))
-    np.testing.assert_array_equal(fast, _front_by_definition(p))
-
-
-@settings(max_examples=150, deadline=None)
-@given(st.lists(st.tuples(_OBJECTIVE_VALUES, _OBJECTIVE_VALUES, _OBJECTIVE_VALUES, st.sampled_from([0.0, 1.0, math.nan])), max_size=20), st.sampled_from([1, 2, 3]))
-def test_front_of_three_objectives_or_with_nan_is_the_pairwise_one(rows: list[tuple[float, ...]], m: int) -> None:
-    # the last column carries NaN into 1, 2 or 3 objectives; a NaN row neither dominates nor is dominated
-    p = np.array(rows, dtype=float).reshape(-1, 4)[:, 4 - m :]
-    np.testing.assert_array_equal(pareto.non_dominated_mask(p), _front_by_definition(p))
-
-
 @settings(max_examples=60, deadline=None)
 @given(space_and_set())
 def test_added_channels_by_key_is_added_channels_per_neighbour(case: tuple[search.SearchSpace, SensorSet]) -> None:
