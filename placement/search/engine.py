@@ -202,7 +202,7 @@ def _one_blas_thread() -> contextlib.ExitStack:
 
     The evaluator's least-squares problems are small (tens of neurons): more
     BLAS threads cost more in synchronisation than they gain, and N workers with
-    full-width pools oversubscribe the cores (``docs/performance.md``, "Outer loop").
+    full-width pools oversubscribe the cores (``docs/performance.md``, "Outer loop (search)").
     """
     stack = contextlib.ExitStack()
     if threadpool_limits is not None:

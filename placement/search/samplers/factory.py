@@ -15,9 +15,9 @@ __all__ = ["make_sampler", "default_population"]
 def default_population(n_trials: int) -> int:
     """NSGA-II population for a budget: about a tenth of it, within [8, 50].
 
-    Small enough for ~10 generations within the budget (``benchmarks/bench_search.py``
-    shows fewer, larger generations lose to random search on short budgets),
-    large enough to hold the front of a cost–error trade-off.
+    Small enough for about ten generations within the budget, large enough to
+    hold the front of a cost–error trade-off (why: ``docs/performance.md``,
+    "Outer loop (search)").
     """
     return int(min(50, max(8, n_trials // 10)))
 

@@ -120,9 +120,9 @@ class LocalSearchSampler(BaseSampler):
         Backward steps on the greedy path (see :func:`greedy_forward_state`).
     width : int or None
         Lazy greedy step width after the first step; None (the default): every
-        forward move, the plain greedy step, which climbs the path to the dear
-        end of the front within the study's budget where a lazy step (16) stops
-        early (``docs/performance.md``, "Outer loop").
+        forward move, the plain greedy step.  A lazy step costs fewer evaluations
+        per step but may end the path before the dear end of the front
+        (``docs/performance.md``, "Outer loop (search)").
     cheap_bias : float
         Weight ``1 / (1 + rank) ** cheap_bias`` of the front member at cost rank
         ``rank`` (0 = cheapest): larger values favour the cheap end more.
