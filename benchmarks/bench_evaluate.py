@@ -29,7 +29,7 @@ overhead (a mean predictor).  Ratios are against the baseline in the same proces
 
 Then, with ``--workers N`` (default 2, the machine's cores): the new default's
 warm rate in one process and the aggregate of N forked processes sharing the
-work, as ``placement.workers`` runs a search.
+work, as ``placement.search.workers`` runs a search.
 
 Part 2, ``--sweep``: the test MRE of one spread/ridge choice against another on
 identical features (the first 100 warm sets' selected columns, three 80/20

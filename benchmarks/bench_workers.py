@@ -13,7 +13,7 @@ workers over trials/s of 1 worker measured in the same process, same storage
 kind, same study; the search stage only (data, sensitivity and reports
 excluded).  The machine's core count bounds it.  Every trial loop (the one
 worker in process, each forked worker) runs BLAS with one thread
-(``placement.workers``); ``--blas-threads`` sets the rest of the process.
+(``placement.search.workers``); ``--blas-threads`` sets the rest of the process.
 """
 
 from __future__ import annotations
