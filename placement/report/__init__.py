@@ -27,6 +27,7 @@ _EXPORTS: dict[str, str] = {
     "baselines_frame": "tables",
     "non_dominated": "tables",
     "mark_dominance": "tables",
+    "remark_dominance": "tables",
     "order_columns": "tables",
     "features_frame": "tables",
     "short_names": "tables",

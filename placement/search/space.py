@@ -48,6 +48,7 @@ class SearchSpace:
 
     @classmethod
     def from_config(cls, space: SpaceConfig) -> "SearchSpace":
+        """The encoding of a study file's ``space:`` section."""
         cells = tuple(space.cells())
         return cls(
             cells=cells,
@@ -58,10 +59,12 @@ class SearchSpace:
     # names -------------------------------------------------------------------
     @staticmethod
     def count_name(position: str, sensor: str) -> str:
+        """The count parameter of a cell, ``n_<position>_<type>``."""
         return f"n_{position}_{sensor}"
 
     @staticmethod
     def axes_name(position: str, sensor: str) -> str:
+        """The axes parameter of a cell, ``axes_<position>_<type>``."""
         return f"axes_{position}_{sensor}"
 
     def distributions(self) -> dict[str, Any]:
