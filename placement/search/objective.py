@@ -393,16 +393,3 @@ class Objective:
             # NaN-free FAIL: samplers ignore the trial (see the module docstring).
             return compat.tell(trial, None, TrialState.FAIL)
         return compat.tell(trial, list(answer.values), None)
-
-    def __call__(self, trial: optuna.Trial) -> tuple[float, ...]:
-        """An objective for ``study.optimize`` (the engine itself uses :meth:`resolve` and :meth:`record`)."""
-        sensor_set = self.space.suggest(trial)
-        answer, attrs = self.resolve(sensor_set, trial.number, self.cache.lookup(sensor_set.key))
-        for k, v in attrs.items():
-            trial.set_user_attr(k, v)
-        for k, v in answer.constraints.items():
-            trial.set_constraint(k, v)
-        if answer.values is None:
-            # NaN tells optuna to mark the trial FAIL (see the module docstring).
-            return tuple(float("nan") for _ in self.metric_names)
-        return answer.values
