@@ -20,6 +20,8 @@ import pandas as pd
 from sklearn.base import BaseEstimator, clone
 from threadpoolctl import ThreadpoolController
 
+# Warning classes every result counts, zero where none was seen (the report's columns).
+from ..columns import WARNING_CLASSES as _WARNING_CLASSES
 from ..data import Signals
 from ..designs import splits as make_splits
 from ..designs import validation_block
@@ -33,9 +35,6 @@ from .settings import EvaluatorSettings
 from .validation import BlockValidation
 
 __all__ = ["EvaluationResult", "Evaluator"]
-
-#: Warning classes every result counts, zero where none was seen (the report's columns).
-_WARNING_CLASSES = ("FeatureWarning", "SensitivityWarning", "MeasurementWarning")
 
 
 @dataclass(frozen=True)
