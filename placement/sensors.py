@@ -30,6 +30,8 @@ channel sampled at ``N`` points per revolution:
 
 from __future__ import annotations
 
+import math
+import numbers
 import warnings
 from dataclasses import dataclass, field, replace
 from typing import Iterable, Mapping
@@ -47,6 +49,7 @@ __all__ = [
     "Measurement",
     "default_catalog",
     "measure",
+    "parse_rate_suffix",
     "GRAVITY_M_S2",
 ]
 
@@ -80,6 +83,21 @@ class SensorType:
         Sampling rate, Hz.
     gravity : bool
         Whether readings include gravity (accelerometers only).
+    power_uW : float
+        Active power of one sensor at ``sample_rate_hz``, µW, before ``duty``
+        (see :mod:`placement.power`).
+    power_rate_exponent : float
+        ``e`` of ``P(f) = power_uW · (f / sample_rate_hz)^e``: 1 for a front end whose
+        current follows its output rate, 0 where a fixed load (a bridge's excitation,
+        a probe's emitter, a ΣΔ modulator's fixed clock) dominates.
+    bits_per_sample : int
+        Bits one sample of one axis takes on the radio (the part's output word).
+    duty : float
+        Fraction of a revolution the sensor samples, in (0, 1]: 60/360 for a window
+        of ±30° around the contact patch, 1.0 always on.
+    power_per_axis : bool
+        Whether ``power_uW`` is paid once per axis read (one bridge or one probe per
+        axis) or once per sensor (a 3-axis MEMS die costs what one axis does).
     """
 
     name: str
@@ -92,6 +110,11 @@ class SensorType:
     range: float
     sample_rate_hz: float
     gravity: bool = False
+    power_uW: float = 0.0
+    power_rate_exponent: float = 1.0
+    bits_per_sample: int = 16
+    duty: float = 1.0
+    power_per_axis: bool = False
 
     @property
     def responses(self) -> tuple[str, str, str]:
@@ -102,15 +125,42 @@ class SensorType:
         """Cost in euro of ``count`` sensors reading ``n_axes`` axes each."""
         return float(count) * (self.unit_cost + n_axes * self.axis_cost)
 
+    def power_at(self, rate_hz: float) -> float:
+        """Active power of one sensor (all its axes if not ``power_per_axis``) at ``rate_hz``, µW, before duty."""
+        return float(self.power_uW) * (float(rate_hz) / self.sample_rate_hz) ** self.power_rate_exponent
+
+    def at_rate(self, rate_hz: float) -> "SensorType":
+        """This type sampled at ``rate_hz`` (Hz): :func:`measure` then band-limits at ``rate_hz / 2``
+        and ``power_uW`` follows :meth:`power_at`, so a lower rate loses information and saves power."""
+        return replace(self, sample_rate_hz=float(rate_hz), power_uW=self.power_at(rate_hz))
+
+
+#: Power figures (docs/study-file.md, "Power and radio"; examples meant to be overridden).
+#: Accelerometer: ADXL373 (±400 g MEMS), 19 µA at 2560 Hz ODR from 2.5 V = 47.5 µW,
+#: scaled with the rate (e = 1) to the catalog's 10 kHz; the figure covers all 3 axes.
+_ACC_UW = 19.0 * 2.5 * (10_000.0 / 2560.0)  # 185.5 µW
+#: Strain: a 1 kΩ foil bridge excited at 1.0 V draws V²/R = 1000 µW, plus a 24-bit ΣΔ bridge
+#: ADC (ADS1220/ADS1235 class) of order 1 mW (a few hundred µA at 3.3 V: order of
+#: magnitude); one bridge and one conversion chain per axis gauge; rate-independent (e = 0).
+_STRAIN_UW = 1.0**2 / 1_000.0 * 1e6 + 1_000.0  # 2000 µW
+#: Displacement: TI LDC1612-class inductive sensing, ~3 mA while converting (TI SNOA954)
+#: at 3.3 V; the coil is driven throughout a conversion, so e = 0; one coil per axis.
+_DISP_UW = 9_900.0  # 3 mA × 3.3 V
+#: Gated window around the contact patch: ±30°, triggered from the sensor's own previous
+#: passage; the accelerometer runs always on (its radial reading is the module's trigger).
+_WINDOW_DUTY = 60.0 / 360.0
 
 _DEFAULTS: dict[str, SensorType] = {
     # PHYSICS.md: ≈ 2 m/s² plus ~1 % of Ω²R; a ±500 g part; 10 kHz resolves the
     # 7.6 ms contact passage at 70 km/h with ~76 samples.
-    "accelerometer": SensorType("accelerometer", "A", "m/s²", 25.0, 10.0, 2.0, 0.01, 500 * GRAVITY_M_S2, 10_000.0),
+    "accelerometer": SensorType("accelerometer", "A", "m/s²", 25.0, 10.0, 2.0, 0.01, 500 * GRAVITY_M_S2, 10_000.0,
+                                power_uW=_ACC_UW, power_rate_exponent=1.0, bits_per_sample=12, duty=1.0, power_per_axis=False),
     # PHYSICS.md: ≈ 15 µε; a foil gauge on the liner reads a few per cent at most.
-    "strain_gauge": SensorType("strain_gauge", "LE", "-", 10.0, 4.0, 15e-6, 0.0, 0.05, 5_000.0),
+    "strain_gauge": SensorType("strain_gauge", "LE", "-", 10.0, 4.0, 15e-6, 0.0, 0.05, 5_000.0,
+                               power_uW=_STRAIN_UW, power_rate_exponent=0.0, bits_per_sample=24, duty=_WINDOW_DUTY, power_per_axis=True),
     # PHYSICS.md: ≈ 0.02 mm; an optical probe across the cavity, ±40 mm, 4 kHz.
-    "displacement": SensorType("displacement", "U", "m", 60.0, 30.0, 0.02e-3, 0.0, 0.04, 4_000.0),
+    "displacement": SensorType("displacement", "U", "m", 60.0, 30.0, 0.02e-3, 0.0, 0.04, 4_000.0,
+                               power_uW=_DISP_UW, power_rate_exponent=0.0, bits_per_sample=28, duty=_WINDOW_DUTY, power_per_axis=True),
 }
 
 
@@ -154,7 +204,12 @@ class SensorCatalog:
             bad = [k for k in changes if k not in SensorType.__dataclass_fields__ or k in ("name", "symbol", "unit")]
             if bad:
                 raise ConfigError(f"sensors.{name}.{bad[0]}: not an editable sensor field")
-            types[name] = replace(base, **dict(changes))
+            changes = dict(changes)
+            rate = changes.pop("sample_rate_hz", None)
+            new = replace(base, **changes)
+            if rate is not None:  # power_uW is at the type's own rate: a new rate alone rescales it
+                new = replace(new, sample_rate_hz=float(rate)) if "power_uW" in changes else new.at_rate(rate)
+            types[name] = new
         return SensorCatalog(types)
 
 
@@ -168,13 +223,15 @@ class Placement:
     """``count`` sensors of one type at one position, reading ``axes`` (subset of 1, 2, 3).
 
     The ``count`` sensors sit evenly around the circumference, so one revolution
-    gives ``count`` contact passages.
+    gives ``count`` contact passages.  ``sample_rate_hz`` (Hz) is the placement's own
+    sampling rate; ``None`` takes the catalog's (:meth:`sensor_type`).
     """
 
     position: str
     sensor: str
     axes: tuple[int, ...]
     count: int = 1
+    sample_rate_hz: float | None = None
 
     def __post_init__(self) -> None:
         if self.position not in POSITIONS:
@@ -186,6 +243,23 @@ class Placement:
             raise ConfigError(f"{self.position}.{self.sensor}: count must be >= 1, got {self.count}")
         object.__setattr__(self, "axes", axes)
         object.__setattr__(self, "count", int(self.count))
+        if self.sample_rate_hz is not None:
+            rate = self.sample_rate_hz
+            ok = isinstance(rate, numbers.Real) and not isinstance(rate, bool) and math.isfinite(rate) and rate > 0
+            if not ok:
+                raise ConfigError(f"{self.position}.{self.sensor}: sample_rate_hz must be a finite number > 0, got {self.sample_rate_hz!r}")
+            object.__setattr__(self, "sample_rate_hz", float(rate))
+
+    @property
+    def key(self) -> str:
+        """``position:type:AXESxCOUNT``, with ``@RATE`` (Hz) when the placement has its own rate."""
+        base = f"{self.position}:{self.sensor}:{''.join(map(str, self.axes))}x{self.count}"
+        return base if self.sample_rate_hz is None else f"{base}@{_rate_text(self.sample_rate_hz)}"
+
+    def sensor_type(self, catalog: SensorCatalog) -> SensorType:
+        """The catalog's type, at this placement's own rate where it has one (pass it to :func:`measure`)."""
+        base = catalog[self.sensor]
+        return base if self.sample_rate_hz is None else base.at_rate(self.sample_rate_hz)
 
     def responses(self, catalog: SensorCatalog) -> tuple[str, ...]:
         """The responses this placement reads, e.g. ``("A1", "A3")``."""
@@ -237,8 +311,12 @@ class SensorSet:
 
     @property
     def key(self) -> str:
-        """Canonical key, identical for identical configurations: ``crown:U:2x1|sidewall_r:A:13x1``."""
-        return "|".join(f"{p.position}:{p.sensor}:{''.join(map(str, p.axes))}x{p.count}" for p in self.placements) or "empty"
+        """Canonical key, identical for identical configurations: ``crown:displacement:2x1|sidewall_r:accelerometer:13x1``.
+
+        A placement with its own rate ends in ``@<Hz>`` (``crown:accelerometer:13x1@2000``,
+        :func:`parse_rate_suffix`); without one the key is what it always was.
+        """
+        return "|".join(p.key for p in self.placements) or "empty"
 
     def describe(self, catalog: SensorCatalog | None = None) -> str:
         """Words for a design meeting: ``sidewall_r: accelerometer [A1, A3] ×1; crown: ...``."""
@@ -256,6 +334,41 @@ class SensorSet:
         """(position, response, count) of every channel read."""
         catalog = catalog or default_catalog()
         return [(p.position, r, p.count) for p in self.placements for r in p.responses(catalog)]
+
+
+def _rate_text(rate: float) -> str:
+    # Integral rates without ".0" (2000, not 2000.0); others by repr, which float() reads back exactly.
+    return str(int(rate)) if float(rate).is_integer() else repr(float(rate))
+
+
+def parse_rate_suffix(token: str) -> tuple[str, float | None]:
+    """Split a placement key's optional ``@<rate>`` suffix (Hz).
+
+    Parameters
+    ----------
+    token : str
+        One placement of a key, e.g. ``crown:accelerometer:13x1@2000``.
+
+    Returns
+    -------
+    (str, float or None)
+        The token without the suffix and the rate in Hz (``None`` without a suffix).
+
+    Raises
+    ------
+    ConfigError
+        A suffix that is not one finite number > 0 (``@``, ``@fast``, ``@0``, two ``@``).
+    """
+    head, sep, tail = str(token).partition("@")
+    if not sep:
+        return head, None
+    try:
+        rate = float(tail)
+    except ValueError:
+        rate = math.nan
+    if "@" in tail or not math.isfinite(rate) or rate <= 0:
+        raise ConfigError(f"{token!r}: the rate after '@' must be one number of Hz > 0, e.g. crown:accelerometer:13x1@2000")
+    return head, rate
 
 
 @dataclass(frozen=True)
