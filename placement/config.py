@@ -24,6 +24,7 @@ design, the three sensor sets of the paper as baselines, an NSGA-II search).
 from __future__ import annotations
 
 import difflib
+import math
 import re
 import reprlib
 import types
@@ -52,6 +53,7 @@ from .outputs import check_out_path
 from .paper import PAPER_BASELINES
 from .names import CONDITION_COLUMNS, FORCES, POSITIONS, RESPONSES
 from .sensors import Placement, SensorCatalog, SensorSet, SensorType, default_catalog
+from .power import DEFAULT_BITS_PER_FEATURE, DEFAULT_HARVEST_UW, harvest_curve_problem, harvest_speed_kmh, placement_power_uW, radio_kbps
 
 __all__ = [
     "StudyConfig",
@@ -62,6 +64,7 @@ __all__ = [
     "SpaceConfig",
     "EvaluationConfig",
     "SearchConfig",
+    "EnergyConfig",
     "ReportConfig",
     "RobustnessConfig",
     "UniformInput",
@@ -326,6 +329,11 @@ class SensorOverride(_Model):
     range: float | None = Field(None, gt=0)
     sample_rate_hz: float | None = Field(None, gt=0)
     gravity: bool | None = None
+    power_uW: float | None = Field(None, ge=0)
+    power_rate_exponent: float | None = Field(None, ge=0, le=3)
+    bits_per_sample: int | None = Field(None, ge=1, le=64)
+    duty: float | None = Field(None, gt=0, le=1)
+    power_per_axis: bool | None = None
 
     def changes(self) -> dict[str, Any]:
         return {k: v for k, v in self.model_dump().items() if v is not None}
@@ -337,6 +345,10 @@ def _known_position(position: str) -> str:
     return position
 
 
+#: Highest rate ``space.sample_rates`` may list, Hz (above any in-tire front end).
+MAX_SAMPLE_RATE_HZ = 100_000.0
+
+
 class SpaceConfig(_Model):
     """The sensor space the search explores."""
 
@@ -344,6 +356,18 @@ class SpaceConfig(_Model):
     types: list[str] = Field(default_factory=lambda: list(_SENSOR_TYPES))
     axes: dict[str, list[str]] = Field(default_factory=dict)
     max_count: Union[int, dict[str, int]] = 1
+    #: Rates the search may give a type's placements, Hz; a type not listed keeps its catalog rate.
+    sample_rates: dict[str, list[float]] = Field(default_factory=dict)
+
+    @field_validator("sample_rates")
+    @classmethod
+    def _rates(cls, value: dict[str, list[float]]) -> dict[str, list[float]]:
+        for t, rates in value.items():
+            if t not in _SENSOR_TYPES:
+                raise ValueError(f"unknown sensor type {_preview(t)}; {_closest(t, _SENSOR_TYPES)}")
+            if not rates or any(not 0 < r <= MAX_SAMPLE_RATE_HZ for r in rates) or any(b <= a for a, b in zip(rates, rates[1:])):
+                raise ValueError(f"{t}: rates must be Hz in (0, {MAX_SAMPLE_RATE_HZ:g}], each once, ascending, got {_preview(rates)}; e.g. [2000, 5000, 10000]")
+        return value
 
     @field_validator("positions")
     @classmethod
@@ -461,7 +485,7 @@ class FeaturesConfig(_Model):
 
 
 #: Objectives a list in ``search.objectives`` may name besides ``cost`` and ``mre_<F>``.
-LIST_OBJECTIVES: tuple[str, ...] = ("mre", "mre_one_lost")
+LIST_OBJECTIVES: tuple[str, ...] = ("mre", "mre_one_lost", "power_uW", "radio_kbps")
 
 
 class SearchConfig(_Model):
@@ -480,6 +504,9 @@ class SearchConfig(_Model):
     max_mre: float | None = Field(None, gt=0)
     max_mre_one_lost: float | None = Field(None, gt=0)
     min_update_hz: float | None = Field(None, gt=0)
+    max_power_uW: float | None = Field(None, gt=0)
+    max_radio_kbps: float | None = Field(None, gt=0)
+    max_harvest_speed_kmh: float | None = Field(None, gt=0)
     update_speed_kmh: float = Field(100.0, gt=0)
     n_sparse: int = Field(6, ge=0)
     storage: str | None = None
@@ -494,6 +521,23 @@ class SearchConfig(_Model):
         for name in value[1:]:
             if name not in LIST_OBJECTIVES and not re.fullmatch(r"mre_F[xyz]", name):
                 raise ValueError(f"unknown objective {_preview(name)}; {_closest(name, (*LIST_OBJECTIVES, 'mre_Fx', 'mre_Fy', 'mre_Fz'))}")
+        return value
+
+
+class EnergyConfig(_Model):
+    """The module's energy source and radio payload (``placement.power``)."""
+
+    #: Harvester output, µW, by speed, km/h (an order of magnitude by default; docs/study-file.md).
+    harvest_uW: dict[float, float] = Field(default_factory=lambda: dict(DEFAULT_HARVEST_UW))
+    radio_mode: Literal["features", "raw"] = "features"
+    bits_per_feature: int = Field(DEFAULT_BITS_PER_FEATURE, ge=1, le=64)
+
+    @field_validator("harvest_uW")
+    @classmethod
+    def _curve(cls, value: dict[float, float]) -> dict[float, float]:
+        problem = harvest_curve_problem(value)
+        if problem is not None:
+            raise ValueError(problem)
         return value
 
 
@@ -757,6 +801,7 @@ class StudyConfig(_Model):
     evaluation: EvaluationConfig = EvaluationConfig()
     features: FeaturesConfig = FeaturesConfig()
     search: SearchConfig = SearchConfig()
+    energy: EnergyConfig = EnergyConfig()
     baselines: dict[str, BaselineSpec] = Field(default_factory=_paper_baselines)
     report: ReportConfig = ReportConfig()
     robustness: RobustnessConfig = RobustnessConfig()
@@ -1037,6 +1082,10 @@ def _check_semantics(config: StudyConfig) -> None:
     for t in space.axes:
         if t not in space.types:
             raise ConfigError(f"space.axes.{t}: type is not in space.types; add it there or remove this entry")
+    for t in space.sample_rates:
+        if t not in space.types:
+            raise ConfigError(f"space.sample_rates.{t}: type is not in space.types; add it there or remove this entry")
+    _check_energy_budgets(config)
     for force in config.targets:
         if config.sensitivity.selection == "mdrm" and not config.sensitivity.driving_inputs.get(force):
             raise ConfigError(f"sensitivity.driving_inputs.{force}: no driving input for target {force}; e.g. {force}: [slip_ratio]")
@@ -1239,6 +1288,62 @@ def _cheapest_set(config: StudyConfig) -> tuple[float, str]:
             best = (cost, f"one {n_axes}-axis {sensor} at {position}")
     assert best is not None  # _check_semantics refuses an empty space first
     return best
+
+
+def _single_sensors(config: StudyConfig) -> list[tuple[Placement, str]]:
+    """Every one-sensor set of the space at its fewest axes and lowest searched rate, with words for it."""
+    out = []
+    for position, sensor in config.space.cells():
+        subset = min(config.space.axis_options(sensor), key=len)
+        rates = config.space.sample_rates.get(sensor)
+        p = Placement(position, sensor, tuple(int(a) for a in subset), 1, min(rates) if rates else None)
+        rate = f" at {min(rates):g} Hz" if rates else ""
+        out.append((p, f"one {len(subset)}-axis {sensor} at {position}{rate}"))
+    return out
+
+
+def _at_least(x: float) -> str:
+    """``x`` rounded up to 4 significant digits: a fix that quotes it is never just below the minimum."""
+    if not math.isfinite(x) or x <= 0:
+        return f"{x:g}"
+    step = 10.0 ** (math.floor(math.log10(x)) - 3)
+    return f"{math.ceil(x / step - 1e-9) * step:.6g}"
+
+
+def _check_energy_budgets(config: StudyConfig) -> None:
+    """Refuse power, radio and harvest-speed limits no one-sensor set of the space meets."""
+    search, energy, catalog = config.search, config.energy, config.catalog()
+    singles = _single_sensors(config)
+    power = [(placement_power_uW(p, catalog), what) for p, what in singles]
+    least, what = min(power, key=lambda x: x[0])
+    if search.max_power_uW is not None and search.max_power_uW < least:
+        raise ConfigError(
+            f"search.max_power_uW: {search.max_power_uW:g} µW is below the least-power sensor of the space ({what}, {least:.4g} µW), "
+            f"so no trial can be feasible; raise it to at least {_at_least(least)}, or lower sensors.<type>.power_uW or space.sample_rates"
+        )
+    if search.max_harvest_speed_kmh is not None:
+        speed = harvest_speed_kmh(least, energy.harvest_uW)
+        if speed > search.max_harvest_speed_kmh:
+            head = f"search.max_harvest_speed_kmh: energy.harvest_uW supplies the least-power sensor of the space ({what}, {least:.4g} µW)"
+            if math.isfinite(speed):
+                raise ConfigError(f"{head} only at {speed:.4g} km/h, so no trial can be feasible; raise it to at least {_at_least(speed)} or give a stronger energy.harvest_uW")
+            raise ConfigError(
+                f"{head} at no speed (its last point gives {list(energy.harvest_uW.values())[-1]:g} µW), so no trial can be feasible; "
+                "give energy.harvest_uW a point at or above that power, or lower sensors.<type>.power_uW or duty"
+            )
+    if search.max_radio_kbps is not None:
+        kbps = [
+            (radio_kbps(SensorSet((p,)), catalog, search.update_speed_kmh, mode=energy.radio_mode, n_features=1, bits_per_feature=energy.bits_per_feature), w)
+            for p, w in singles
+        ]
+        least_kbps, what = min(kbps, key=lambda x: x[0])
+        if energy.radio_mode == "features":
+            what = f"one feature of {energy.bits_per_feature} bits per passage of one sensor at {search.update_speed_kmh:g} km/h"
+        if search.max_radio_kbps < least_kbps:
+            raise ConfigError(
+                f"search.max_radio_kbps: {search.max_radio_kbps:g} kbit/s is below the least radio rate of one sensor of the space ({what}, {least_kbps:.4g} kbit/s, "
+                f"radio_mode {energy.radio_mode}), so no trial can be feasible; raise it to at least {_at_least(least_kbps)} or change energy.radio_mode / space.sample_rates"
+            )
 
 
 #: ``search.max_mre`` below this (per cent) draws a warning: no estimator of a real force
