@@ -238,7 +238,7 @@ def test_any_unknown_key_is_rejected_with_its_path(word: str) -> None:
 
 def _documented_keys() -> set[str]:
     text = (ROOT / "docs" / "study-file.md").read_text(encoding="utf-8")
-    return set(re.findall(r"^\|\s*`([a-z_][a-z0-9_.<>]*)`", text, flags=re.M))
+    return set(re.findall(r"^\|\s*`([a-z_][A-Za-z0-9_.<>]*)`", text, flags=re.M))  # power_uW: units keep their case
 
 
 def _schema_keys(model: type, prefix: str = "") -> set[str]:
