@@ -524,6 +524,14 @@ class SearchConfig(_Model):
         return value
 
 
+def _number(text: str) -> float | str:
+    """``text`` as a float where it is one (``"30.0"`` → 30.0), else unchanged (pydantic names it)."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 class EnergyConfig(_Model):
     """The module's energy source and radio payload (``placement.power``)."""
 
@@ -531,6 +539,19 @@ class EnergyConfig(_Model):
     harvest_uW: dict[float, float] = Field(default_factory=lambda: dict(DEFAULT_HARVEST_UW))
     radio_mode: Literal["features", "raw"] = "features"
     bits_per_feature: int = Field(DEFAULT_BITS_PER_FEATURE, ge=1, le=64)
+
+    @field_validator("harvest_uW", mode="before")
+    @classmethod
+    def _speeds_as_numbers(cls, value: Any) -> Any:
+        # JSON has only string keys and a YAML dump sorts them as text: the study.yaml a run
+        # writes holds {"100.0": …, "30.0": …}.  A mapping's order means nothing, so the
+        # curve is read by ascending speed.
+        if not isinstance(value, dict):
+            return value
+        points = {(_number(k) if isinstance(k, str) else k): v for k, v in value.items()}
+        if len(points) == len(value) and all(isinstance(k, (int, float)) and not isinstance(k, bool) for k in points):
+            return dict(sorted(points.items()))
+        return points
 
     @field_validator("harvest_uW")
     @classmethod

@@ -212,9 +212,10 @@ def radio_kbps(
 def harvest_curve_problem(harvest_uW: Mapping[float, float]) -> str | None:
     """What is wrong with a harvester curve ``{speed_kmh: µW}``, or None.
 
-    A curve needs at least 2 points, speeds finite, > 0 and ascending as written,
-    powers finite, ≥ 0 and non-decreasing (a harvester does not give less at a higher
-    speed on the curve the study assumes).
+    A curve needs at least 2 points, speeds finite and > 0, powers finite, ≥ 0 and
+    non-decreasing with speed (a harvester does not give less at a higher speed on the
+    curve the study assumes).  The points are read by ascending speed, whatever their
+    order in the mapping.
     """
     if not isinstance(harvest_uW, Mapping) or len(harvest_uW) < 2:
         return f"needs at least 2 points speed_kmh: µW, got {harvest_uW!r}; e.g. {{30: 50, 60: 150, 100: 300}}"
@@ -227,9 +228,10 @@ def harvest_curve_problem(harvest_uW: Mapping[float, float]) -> str | None:
             return f"speeds must be > 0 km/h, got {v!r}; the curve starts at 0 µW at 0 km/h by itself"
         if p < 0:
             return f"powers must be >= 0 µW, got {v!r}: {p!r}"
+    points.sort()
     for (v0, p0), (v1, p1) in zip(points, points[1:]):
-        if v1 <= v0:
-            return f"speeds must ascend, got {v0!r} then {v1!r}; list the points from the slowest"
+        if v1 <= v0:  # a mapping has each key once; 30 and 30.0 are one speed
+            return f"lists the speed {v1!r} twice; give each speed once"
         if p1 < p0:
             return f"power must not fall as speed rises, got {v0!r}: {p0!r} then {v1!r}: {p1!r}"
     return None
@@ -266,7 +268,7 @@ def harvest_speed_kmh(power_uW: float, harvest_uW: Mapping[float, float] = DEFAU
         return math.nan
     if power <= 0.0:
         return 0.0
-    points = [(0.0, 0.0)] + [(float(v), float(p)) for v, p in harvest_uW.items()]
+    points = [(0.0, 0.0)] + sorted((float(v), float(p)) for v, p in harvest_uW.items())
     for (v0, p0), (v1, p1) in zip(points, points[1:]):
         if p1 >= power:  # p0 < power here (the earlier segment did not reach it), so p1 > p0
             return v0 + (power - p0) / (p1 - p0) * (v1 - v0)

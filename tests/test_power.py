@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from placement.config import parse_config
 from placement.errors import ConfigError
@@ -96,7 +97,9 @@ def test_harvest_curve_interpolation() -> None:
     powers = np.linspace(0, 300, 61)
     speeds = [harvest_speed_kmh(p, curve) for p in powers]
     assert all(b >= a for a, b in zip(speeds, speeds[1:]))
-    with pytest.raises(ConfigError, match=r"^harvest_uW: speeds must ascend"):
+    # the points are read by ascending speed, whatever their order in the mapping
+    assert harvest_speed_kmh(100.0, {100.0: 300.0, 30.0: 50.0, 60.0: 150.0}) == pytest.approx(45.0)
+    with pytest.raises(ConfigError, match=r"^harvest_uW: power must not fall as speed rises"):
         harvest_speed_kmh(10.0, {60.0: 10.0, 30.0: 20.0})
 
 
@@ -173,7 +176,7 @@ def test_key_round_trip_with_and_without_rate() -> None:
     ("raw", "message"),
     [
         ({"energy": {"harvest_uW": {30: 50}}}, r"^energy\.harvest_uW: needs at least 2 points"),
-        ({"energy": {"harvest_uW": {60: 50, 30: 80}}}, r"^energy\.harvest_uW: speeds must ascend, got 60\.0 then 30\.0"),
+        ({"energy": {"harvest_uW": {60: 50, 30: 80}}}, r"^energy\.harvest_uW: power must not fall as speed rises, got 30\.0: 80\.0 then 60\.0: 50\.0"),
         ({"energy": {"harvest_uW": {0: 0, 30: 80}}}, r"^energy\.harvest_uW: speeds must be > 0 km/h"),
         ({"energy": {"harvest_uW": {30: 80, 60: 40}}}, r"^energy\.harvest_uW: power must not fall as speed rises"),
         ({"energy": {"harvest_uW": {30: -1, 60: 40}}}, r"^energy\.harvest_uW: powers must be >= 0"),
@@ -218,6 +221,11 @@ def test_energy_keys_reach_the_catalog_and_objectives() -> None:
     assert config.space.sample_rates == {"strain_gauge": [1000.0, 2500.0]}
     assert config.metric_names() == ["cost", "mre", "power_uW", "radio_kbps"]
     assert parse_config({"name": "x"}, check_data=False).energy.harvest_uW == dict(DEFAULT_HARVEST_UW)
+    # the study.yaml a run writes (JSON dump: speeds as text, sorted as text) reads back
+    dumped = yaml.safe_load(yaml.safe_dump(config.model_dump(mode="json")))
+    assert all(isinstance(k, str) for k in dumped["energy"]["harvest_uW"])
+    assert parse_config(dumped, check_data=False) == config
+    assert list(parse_config({"name": "x", "energy": {"harvest_uW": {"100.0": 3, "30.0": 1}}}, check_data=False).energy.harvest_uW) == [30.0, 100.0]
 
 
 _SMALL = {"name": "x", "data": {"design": {"name": "paper", "n": 20}}}
