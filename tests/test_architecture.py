@@ -35,7 +35,7 @@ FLOORS: tuple[tuple[str, ...], ...] = (
         "placement.tire.geometry",
         "placement.sensitivity.distributions",
     ),
-    ("placement.paper", "placement.data", "placement.tire.responses", "placement.sensitivity.mdrm"),
+    ("placement.paper", "placement.data", "placement.power", "placement.tire.responses", "placement.sensitivity.mdrm"),
     # the data sources and the indices
     ("placement.tire", "placement.sensitivity", "placement.timeseries"),
     ("placement.robustness",),
