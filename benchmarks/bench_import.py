@@ -1,20 +1,37 @@
 """Long-CSV import against pandas.read_csv on the same file, in the same process.
 
 Generates (once, cached under /tmp) a long CSV from the embedded tire model in the
-documented format (docs/data-format.md): by default 200 conditions × 7 positions ×
-9 responses × 256 samples, 3.2 M rows, about 167 MB.  Times ``pandas.read_csv``
-alone (pyarrow engine when pyarrow is installed, and the C engine) against
-``placement.data.read_long_csv``, best of ``--repeat``, and prints the ratios and
-the peak memory of each (measured in a forked child, Python/numpy allocations by
-tracemalloc and the child's peak resident set growth).
+documented format (docs/data-format.md), by default 200 conditions × 7 positions ×
+9 responses × 256 samples, 3.2 M rows, in one of two shapes:
 
-    python benchmarks/bench_import.py [--conditions 200] [--samples 256] [--repeat 3]
+``model``
+    what :meth:`Signals.to_long_csv` writes: columns ``condition, position,
+    response, angle_deg, value``, rows in that order, ``%.17g`` numbers (167 MB).
+``fe``
+    what an FE post-processor writes: columns and rows in the order ``condition,
+    response, position, angle_deg``, ``position`` and ``response`` as plain
+    strings, ``%.7g`` numbers (116 MB).
+
+Times ``pandas.read_csv`` alone (C engine, and pyarrow when installed) against
+``placement.data.read_long_csv`` on the same file: the median of ``--repeat``
+rounds in which the readers take turns going first, warm (after one call of
+each, as a long-running Python session meets it) and cold (the first call in a
+fresh interpreter, as ``placement import`` meets it: the ratio then includes
+whatever the import loads on its first call).  Prints the ratios against the C
+engine and the peak memory of each (measured in a forked child, Python/numpy
+allocations by tracemalloc and the child's peak resident set growth).
+
+    python benchmarks/bench_import.py [--shape fe|model|both] [--conditions 200] [--samples 256] [--repeat 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import multiprocessing as mp
+import os
+import statistics
+import subprocess
 import sys
 import time
 import tracemalloc
@@ -25,20 +42,58 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+import placement
 from placement.data import read_long_csv
 from placement.designs import extended_design
 from placement.tire import TireModel
 
+SHAPES: tuple[str, ...] = ("fe", "model")
 
-def generate(n_conditions: int, n_samples: int, folder: Path) -> tuple[Path, Path]:
-    """The cached pair of long CSV files for this size (written once)."""
-    signals = folder / f"placement_bench_signals_{n_conditions}x{n_samples}.csv"
-    conditions = folder / f"placement_bench_conditions_{n_conditions}x{n_samples}.csv"
+
+def fe_long_frame(signals: "object") -> pd.DataFrame:
+    """The long table in an FE post-processor's order: condition, response, position, angle.
+
+    Parameters
+    ----------
+    signals : placement.data.Signals
+        The simulated conditions.
+
+    Returns
+    -------
+    DataFrame
+        Columns ``condition, response, position, angle_deg, value`` (plain strings for
+        the names), one row per cell, the angle varying fastest.
+    """
+    values = signals.values  # type: ignore[attr-defined]
+    n, n_pos, n_resp, n_samp = values.shape
+    cond, ir, ip, ik = np.meshgrid(np.arange(n), np.arange(n_resp), np.arange(n_pos), np.arange(n_samp), indexing="ij")
+    return pd.DataFrame(
+        {
+            "condition": cond.ravel(),
+            "response": np.asarray(signals.responses, dtype=object)[ir.ravel()],  # type: ignore[attr-defined]
+            "position": np.asarray(signals.positions, dtype=object)[ip.ravel()],  # type: ignore[attr-defined]
+            "angle_deg": signals.angle_deg[ik.ravel()],  # type: ignore[attr-defined]
+            "value": values.transpose(0, 2, 1, 3).ravel(),
+        }
+    )
+
+
+def generate(n_conditions: int, n_samples: int, folder: Path, shape: str = "model") -> tuple[Path, Path]:
+    """The cached pair of long CSV files for this size and shape (written once)."""
+    tag = "" if shape == "model" else f"{shape}_"
+    signals = folder / f"placement_bench_{tag}signals_{n_conditions}x{n_samples}.csv"
+    conditions = folder / f"placement_bench_{tag}conditions_{n_conditions}x{n_samples}.csv"
     if not (signals.is_file() and conditions.is_file()):
         t0 = time.perf_counter()
         s = TireModel().simulate(extended_design(n_conditions, seed=1), n_samples=n_samples, dtype=np.float64)
         tmp_s, tmp_c = signals.with_suffix(".tmp"), conditions.with_suffix(".tmp")
-        s.to_long_csv(tmp_s, tmp_c)
+        if shape == "fe":
+            fe_long_frame(s).to_csv(tmp_s, index=False, float_format="%.7g")
+            table = pd.concat([s.conditions, s.forces, s.derived], axis=1)
+            table.insert(0, "condition", np.arange(len(s)))
+            table.to_csv(tmp_c, index=False, float_format="%.17g")
+        else:
+            s.to_long_csv(tmp_s, tmp_c)
         tmp_s.replace(signals)
         tmp_c.replace(conditions)
         print(f"generated {signals} in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
@@ -53,13 +108,61 @@ def pyarrow_available() -> bool:
     return True
 
 
-def best_of(fn: Callable[[], object], repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
+def alternating_medians(readers: dict[str, Callable[[], object]], repeat: int) -> dict[str, float]:
+    """Median wall time (s) of each reader over ``repeat`` rounds, the first reader rotating.
+
+    One untimed call of each first, so that every timed call is warm (imports done,
+    file in the page cache); taking turns spreads the drift of a shared machine
+    over all readers alike.
+    """
+    names = list(readers)
+    for fn in readers.values():
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    times: dict[str, list[float]] = {name: [] for name in names}
+    for r in range(repeat):
+        for name in names[r % len(names) :] + names[: r % len(names)]:
+            t0 = time.perf_counter()
+            readers[name]()
+            times[name].append(time.perf_counter() - t0)
+    return {name: statistics.median(t) for name, t in times.items()}
+
+
+_COLD = """
+import json, sys, time, warnings
+import pandas as pd
+from placement.data import read_long_csv
+signals, conditions, ours_first = sys.argv[1], sys.argv[2], sys.argv[3] == "1"
+def ours():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        read_long_csv(signals, conditions, progress=False)
+times = {}
+for name in (["ours", "pandas"] if ours_first else ["pandas", "ours"]):
+    t0 = time.perf_counter()
+    ours() if name == "ours" else pd.read_csv(signals)
+    times[name] = time.perf_counter() - t0
+print(json.dumps(times))
+"""
+
+
+def cold_ratio(signals: Path, conditions: Path, repeat: int) -> tuple[float, float, float]:
+    """(median first-call s of read_long_csv, median s of pandas.read_csv, median ratio), each in a fresh interpreter.
+
+    Both readers run in the same fresh process, which goes first alternating
+    between rounds; the package is imported as ``placement import`` imports it.
+    """
+    root = str(Path(placement.__file__).resolve().parents[1])  # the same package as this process
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    ours, pandas_, ratios = [], [], []
+    for r in range(repeat):
+        out = subprocess.run(
+            [sys.executable, "-c", _COLD, str(signals), str(conditions), str(r % 2)], capture_output=True, text=True, env=env, cwd=root, check=True
+        ).stdout  # cwd: `python -c` puts the working folder first on sys.path
+        t = json.loads(out.strip().splitlines()[-1])
+        ours.append(t["ours"])
+        pandas_.append(t["pandas"])
+        ratios.append(t["ours"] / t["pandas"])
+    return statistics.median(ours), statistics.median(pandas_), statistics.median(ratios)
 
 
 def _status_kib(field: str) -> int:
@@ -93,14 +196,9 @@ def peak_memory(fn: Callable[[], object]) -> tuple[float, float]:
     return result
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--conditions", type=int, default=200)
-    p.add_argument("--samples", type=int, default=256)
-    p.add_argument("--repeat", type=int, default=3)
-    p.add_argument("--cache", type=Path, default=Path("/tmp"))
-    args = p.parse_args(argv)
-    signals, conditions = generate(args.conditions, args.samples, args.cache)
+def bench_shape(shape: str, args: argparse.Namespace) -> None:
+    """Print the table of one file shape."""
+    signals, conditions = generate(args.conditions, args.samples, args.cache, shape)
     size_mb = signals.stat().st_size / 1e6
 
     def ours() -> object:
@@ -108,21 +206,37 @@ def main(argv: list[str] | None = None) -> int:
             warnings.simplefilter("ignore")
             return read_long_csv(signals, conditions, progress=False)
 
-    readers: dict[str, Callable[[], object]] = {"pandas.read_csv (C engine)": lambda: pd.read_csv(signals)}
+    c_engine = "pandas.read_csv (C engine)"
+    readers: dict[str, Callable[[], object]] = {c_engine: lambda: pd.read_csv(signals)}
     if pyarrow_available():
         readers["pandas.read_csv (pyarrow engine)"] = lambda: pd.read_csv(signals, engine="pyarrow")
     readers["read_long_csv"] = ours
     memory = {name: peak_memory(fn) for name, fn in readers.items()}  # first: forked children start small
-    times = {name: best_of(fn, args.repeat) for name, fn in readers.items()}
+    cold_ours, cold_pandas, cold = cold_ratio(signals, conditions, args.repeat)
+    times = alternating_medians(readers, args.repeat)
     final = ours()
     final_mib = final.values.nbytes / 2**20  # type: ignore[attr-defined]
-    baseline = min(t for name, t in times.items() if name.startswith("pandas"))
-    print(f"file {signals.name}: {size_mb:.0f} MB, {final.values.shape} float64 = {final_mib:.1f} MiB final array")  # type: ignore[attr-defined]
-    print(f"{'reader':34s} {'best s':>7s} {'/ pandas':>9s} {'traced MiB':>11s} {'/ final':>8s} {'RSS+ MiB':>9s}")
+    baseline = times[c_engine]
+    print(f"shape {shape}, file {signals.name}: {size_mb:.0f} MB, {final.values.shape} float64 = {final_mib:.1f} MiB final array")  # type: ignore[attr-defined]
+    print(f"{'reader':34s} {'median s':>8s} {'/ C eng.':>9s} {'traced MiB':>11s} {'/ final':>8s} {'RSS+ MiB':>9s}")
     for name, t in times.items():
         traced, rss = memory[name]
-        print(f"{name:34s} {t:7.2f} {t / baseline:9.2f} {traced:11.1f} {traced / final_mib:8.2f} {rss:9.1f}")
-    print(f"(ratio against the fastest pandas reader here, {baseline:.2f} s; best of {args.repeat})")
+        print(f"{name:34s} {t:8.2f} {t / baseline:9.2f} {traced:11.1f} {traced / final_mib:8.2f} {rss:9.1f}")
+    print(f"{'read_long_csv, first call (cold)':34s} {cold_ours:8.2f} {cold:9.2f}   (pandas.read_csv in the same fresh process: {cold_pandas:.2f} s)")
+    print(f"(ratios against pandas.read_csv, C engine; median of {args.repeat} alternating rounds; cold: median of {args.repeat} fresh interpreters)")
+    print()
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--shape", choices=[*SHAPES, "both"], default="both", help="file shape (see the module docstring)")
+    p.add_argument("--conditions", type=int, default=200)
+    p.add_argument("--samples", type=int, default=256)
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--cache", type=Path, default=Path("/tmp"))
+    args = p.parse_args(argv)
+    for shape in SHAPES if args.shape == "both" else (args.shape,):
+        bench_shape(shape, args)
     return 0
 
 

@@ -63,6 +63,8 @@ from .names import (
     CONDITION_COLUMNS,
     DERIVED_COLUMNS,
     FORCES,
+    NOMINAL_LINER_RADIUS_M,
+    NOMINAL_ROLLING_RADIUS_M,
     POSITIONS,
     RATED_CONDITIONS,
     RESPONSE_UNITS,
@@ -730,6 +732,37 @@ def _read_conditions(path: Path, *, checks: bool) -> pd.DataFrame:
     return cond
 
 
+def _measurable_geometry(derived: pd.DataFrame, conditions: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Spin (rad/s) and liner radius (m) per condition, by the rule of :func:`placement.features.measurable_geometry`.
+
+    Restated here, term for term, because importing :mod:`placement.features`
+    loads scipy.signal and scipy.stats, which costs a one-shot ``placement
+    import`` longer than parsing the file; ``tests/test_data.py`` checks the two
+    agree bit for bit.
+
+    Parameters
+    ----------
+    derived : DataFrame
+        Columns ``spin_rad_s`` (rad/s) and ``liner_radius_m`` (m), NaN where unknown.
+    conditions : DataFrame
+        Columns ``speed_kmh`` (km/h) and ``slip_ratio`` (–), same rows.
+
+    Returns
+    -------
+    spin_rad_s, liner_radius_m : ndarray, shape (n_conditions,)
+        The given spin, else ``V (1 + κ) / R_e`` with the nominal rolling radius;
+        the given positive liner radius, else the nominal one.
+    """
+    spin = derived["spin_rad_s"].to_numpy(dtype=np.float64, na_value=np.nan)
+    speed = conditions["speed_kmh"].to_numpy(dtype=np.float64, na_value=np.nan)
+    slip = conditions["slip_ratio"].to_numpy(dtype=np.float64, na_value=np.nan)
+    from_speed = speed / 3.6 * (1.0 + slip) / NOMINAL_ROLLING_RADIUS_M
+    spin = np.where(np.isfinite(spin), spin, from_speed)
+    radius = derived["liner_radius_m"].to_numpy(dtype=np.float64, na_value=np.nan)
+    radius = np.where(np.isfinite(radius) & (radius > 0), radius, NOMINAL_LINER_RADIUS_M)
+    return spin, radius
+
+
 def _first_na_row(column: pd.Series) -> int:
     return int(np.flatnonzero(column.isna().to_numpy())[0]) + 1
 
@@ -802,9 +835,7 @@ def read_long_csv(
     nan = np.full(len(conds), np.nan)
     given = {c: cond[c].to_numpy(dtype=float) for c in DERIVED_COLUMNS if c in cond}
     derived = pd.DataFrame({c: given.get(c, nan) for c in DERIVED_COLUMNS})
-    from .features import measurable_geometry  # local: keeps this module free of scipy
-
-    derived[["spin_rad_s", "liner_radius_m"]] = measurable_geometry(derived, conditions)[["spin_rad_s", "liner_radius_m"]].to_numpy()
+    derived["spin_rad_s"], derived["liner_radius_m"] = _measurable_geometry(derived, conditions)
     return Signals(
         values=values,
         angle=np.radians(angles),

@@ -193,6 +193,42 @@ def test_long_csv_fills_missing_condition_columns_and_derives_spin(tmp_path: Pat
     assert back.derived[["contact_half_length_m", "deflection_m", "rolling_radius_m"]].isna().all().all()  # oracles: never guessed
 
 
+def test_import_geometry_is_the_features_rule_bit_for_bit() -> None:
+    """read_long_csv restates features.measurable_geometry (to stay free of scipy); the two must agree exactly."""
+    from placement.data import _measurable_geometry
+    from placement.features import measurable_geometry
+
+    rng = np.random.default_rng(4)
+    n = 64
+    conditions = pd.DataFrame({"speed_kmh": rng.uniform(0, 150, n), "slip_ratio": rng.uniform(-0.3, 0.3, n)})
+    conditions.loc[3, "speed_kmh"] = np.nan
+    spin = rng.uniform(20, 150, n)
+    spin[rng.random(n) < 0.5] = np.nan
+    radius = rng.uniform(0.25, 0.35, n)
+    radius[::5], radius[1::7], radius[2::9] = np.nan, 0.0, -0.3
+    derived = pd.DataFrame({c: np.full(n, np.nan) for c in DERIVED_COLUMNS}).assign(spin_rad_s=spin, liner_radius_m=radius)
+    expected = measurable_geometry(derived, conditions)
+    got_spin, got_radius = _measurable_geometry(derived, conditions)
+    np.testing.assert_array_equal(got_spin, expected["spin_rad_s"].to_numpy())
+    np.testing.assert_array_equal(got_radius, expected["liner_radius_m"].to_numpy())
+
+
+def test_long_csv_import_loads_no_scipy(tmp_path: Path) -> None:
+    """A one-shot `placement import` must not pay for scipy's import (longer than parsing a large export)."""
+    import subprocess
+    import sys
+
+    sig, cond = write_long(tmp_path, make_signals(n=3, n_samples=12))
+    code = (
+        "import sys, warnings; warnings.simplefilter('ignore'); from placement.data import read_long_csv; "
+        f"read_long_csv({str(sig)!r}, {str(cond)!r}); print(sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))"
+    )
+    root = str(Path(__file__).resolve().parents[1])
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
 @pytest.mark.parametrize(
     "mutate, message",
     [
