@@ -45,6 +45,7 @@ import csv
 import gzip
 import json
 import os
+import re
 import sys
 import tempfile
 import zipfile
@@ -433,12 +434,69 @@ def load_dataset(path: str | os.PathLike) -> Signals:
 
 
 def _fmt(value: object) -> str:
-    """A condition key as the user wrote it (numpy scalars without their type)."""
-    return str(value.item() if isinstance(value, np.generic) else value)
+    """A condition key as the user wrote it (numpy scalars without their type), a long one cut short."""
+    text = str(value.item() if isinstance(value, np.generic) else value)
+    return text if len(text) <= 40 else importing.preview(text)
+
+
+# How much of a file the separator check reads: the header and the first data rows.
+_SNIFF_BYTES = 1 << 16
+_SNIFF_ROWS = 20
+_SEPARATORS = {";": "semicolon", "\t": "tab"}
+_COMMA_FIX = "export it with commas between columns and decimal points in numbers (0.24, not 0,24)"
+
+
+def _sniff_lines(path: Path) -> list[str]:
+    """The first lines of a CSV file as text ([] if it cannot be read here: pandas then says why)."""
+    suffix = path.suffix.lower()
+    if suffix in {".bz2", ".zip", ".xz", ".zst", ".tar", ".tgz"}:
+        return []
+    try:
+        with (gzip.open(path, "rb") if suffix == ".gz" else open(path, "rb")) as f:
+            head = f.read(_SNIFF_BYTES)
+    except (OSError, EOFError, zlib.error):
+        return []
+    lines = head.decode("utf-8", errors="replace").lstrip("\ufeff").splitlines()
+    # the last line may be cut by the byte limit
+    return lines[:-1] if len(head) == _SNIFF_BYTES and len(lines) > 1 else lines
+
+
+def _check_dialect(path: Path) -> None:
+    """Reject a CSV file written with another separator or decimal commas, in one line.
+
+    A spreadsheet in a comma-decimal locale writes ``condition;slip_ratio;…`` and
+    ``0,24``: pandas then reads one column named after the whole header line (or
+    rows with more fields than the header), and the message that follows would
+    name that column instead of the cause.
+
+    Raises
+    ------
+    DataError
+        The header holds more semicolons or tabs than commas, or a data row among
+        the first few has more fields than the header and a decimal comma.
+    """
+    lines = _sniff_lines(path)
+    if not lines:
+        return
+    header = lines[0]
+    for sep, name in _SEPARATORS.items():
+        if header.count(sep) > header.count(","):
+            raise DataError(f"{path}: looks {name}-separated (header {importing.preview(header)}); {_COMMA_FIX}")
+    try:
+        rows = list(csv.reader(lines[: _SNIFF_ROWS + 1]))
+    except csv.Error:
+        return
+    if not rows:
+        return
+    width = len(rows[0])
+    for number, (line, row) in enumerate(zip(lines[1:], rows[1:]), start=1):
+        if len(row) > width and _DECIMAL_COMMA.search(line):
+            raise DataError(f"{path}: data row {number} has {len(row)} fields for {width} columns: decimal commas?; {_COMMA_FIX}")
 
 
 def _read_csv(path: Path, **kwargs: object) -> pd.DataFrame:
     """``pandas.read_csv`` with every parser failure as one DataError line naming the file."""
+    _check_dialect(path)
     try:
         return pd.read_csv(path, **kwargs)
     except pd.errors.EmptyDataError:
@@ -490,6 +548,10 @@ _CHUNK_ROWS = 1 << 17
 # Files from this size on show a progress bar by default.
 _PROGRESS_MIN_BYTES = 32 << 20
 
+# A number with a decimal comma as a comma-separated parser splits it: "1187,3".
+_DECIMAL_COMMA = re.compile(r"(?<![\w.])-?\d+,\d+")
+_DECIMAL_NUMBER = re.compile(r"[-+]?\d*,\d+(?:[eE][-+]?\d+)?")
+
 _POSITION_CODE = {p: i for i, p in enumerate(POSITIONS)}
 _RESPONSE_CODE = {r: i for i, r in enumerate(RESPONSES)}
 
@@ -502,7 +564,11 @@ def _numeric(column: pd.Series, path: Path, name: str, first_row: int) -> np.nda
         numbers = pd.to_numeric(column, errors="coerce").to_numpy(dtype=float, na_value=np.nan)
     bad = ~np.isfinite(numbers)
     if bad.any():
-        row = first_row + int(np.flatnonzero(bad)[0]) + 1
+        at = int(np.flatnonzero(bad)[0])
+        row = first_row + at + 1
+        raw = column.iloc[at]
+        if isinstance(raw, str) and _DECIMAL_NUMBER.fullmatch(raw.strip()):
+            raise DataError(f"{path}: column {name!r} is {importing.preview(raw)} at data row {row}, a decimal comma; {_COMMA_FIX}")
         raise DataError(f"{path}: column {name!r} has a missing or non-numeric value at data row {row}")
     return numbers
 
@@ -519,7 +585,7 @@ def _codes(column: pd.Series, vocab: Mapping[str, int], path: Path, name: str, f
     lookup = np.array([vocab.get(c, -1) for c in categories], dtype=np.intp)
     unknown = sorted(c for c, code in zip(categories, lookup) if code < 0)
     if unknown:
-        raise DataError(f"{path}: unknown {name} names {unknown}; valid: {list(vocab)}")
+        raise DataError(f"{path}: unknown {name} names {importing.preview(unknown)}; valid: {list(vocab)}")
     return lookup[codes]
 
 
@@ -641,17 +707,10 @@ class _GridBuilder:
         used_p = sorted({p for p, _ in self.slots})
         used_r = sorted({r for _, r in self.slots})
         n, n_s, n_k = len(self.keys), len(self.slots), len(self.angles)
-        # complete[c, p, r]: that channel of that condition has every angle of the grid
-        full = self.seen[:, :n_s, :n_k].all(axis=2)
-        complete = np.zeros((n, len(used_p), len(used_r)), dtype=bool)
-        for s, (p, r) in enumerate(self.slots):
-            complete[:, used_p.index(p), used_r.index(r)] = full[:, s]
-        if not complete.all():
-            c, p, r = np.argwhere(~complete)[0]
-            raise DataError(
-                f"{self.signals_csv}: missing channel or angles for condition {_fmt(self.keys[c])}, {POSITIONS[used_p[p]]} {RESPONSES[used_r[r]]} "
-                f"(every condition needs every channel on the same {n_k}-angle grid)"
-            )
+        # The file is complete when every slot of every condition has every angle and
+        # every channel of the product of positions and responses has a slot.
+        if self.n_seen != n * n_s * n_k or n_s != len(used_p) * len(used_r):
+            self._raise_incomplete(used_p, used_r)
         self.seen = np.zeros((0, 0, 0), dtype=bool)  # free the mask before any copy below
         angle_deg = importing.normalise_angles(self.angles, self.signals_csv) if normalise else self.angles
         order_k = np.argsort(angle_deg, kind="stable")
@@ -660,6 +719,69 @@ class _GridBuilder:
         positions = tuple(POSITIONS[p] for p in used_p)
         responses = tuple(RESPONSES[r] for r in used_r)
         return values.reshape(n, len(positions), len(responses), n_k), positions, responses, angle_deg[order_k]
+
+    def _raise_incomplete(self, used_p: list[int], used_r: list[int]) -> None:
+        """Name the first channel, in condition and vocabulary order, off the grid most channels share.
+
+        The union of the file's angles is no grid: a condition exported with its
+        angles rounded differently doubles it.  The reference is the set of angles
+        most (condition, channel) pairs carry, and the message says how the first
+        pair that differs from it differs (missing rows, a few angles missing,
+        angles shifted by how much and where).
+        """
+        path = self.signals_csv
+        n, n_s, n_k = len(self.keys), len(self.slots), len(self.angles)
+        n_channels = f"{len(used_p)} positions × {len(used_r)} responses"
+        order_k = np.argsort(self.angles, kind="stable")
+        seen = self.seen[:, :n_s, :n_k][:, :, order_k]  # angles ascending
+        angles = self.angles[order_k]
+        packed = np.packbits(seen.reshape(n * n_s, n_k), axis=1)
+        _, first, inverse, counts = np.unique(packed, axis=0, return_index=True, return_inverse=True, return_counts=True)
+        inverse = inverse.reshape(n, n_s)
+        common = int(np.lexsort((first, -counts))[0])  # the most frequent set of angles, the earliest on a tie
+        ref_c, ref_s = divmod(int(first[common]), n_s)
+        ref = seen[ref_c, ref_s]
+        grid = angles[ref]
+        size = f"same {grid.size}-angle grid"
+        for c in range(n):
+            for p in used_p:
+                for r in used_r:
+                    channel = f"{POSITIONS[p]} {RESPONSES[r]}"
+                    s = int(self.slot_of[p, r])
+                    if s < 0 or not seen[c, s].any():
+                        raise DataError(
+                            f"{path}: condition {_fmt(self.keys[c])} has no rows for {channel}; every condition needs every channel "
+                            f"of the file ({n_channels}, the product of the positions and responses present) on the {size}"
+                        )
+                    if inverse[c, s] == common:
+                        continue
+                    mask = seen[c, s]
+                    whole = bool((inverse[c] == inverse[c, s]).all())  # every channel of the condition on these angles
+                    what = f"condition {_fmt(self.keys[c])}'s angles" if whole else f"condition {_fmt(self.keys[c])}'s {channel} angles"
+                    other = f"condition {_fmt(self.keys[ref_c])}'s" if whole else f"the other channels' (condition {_fmt(self.keys[ref_c])}'s grid)"
+                    if not (mask & ~ref).any():
+                        gone = angles[ref & ~mask]
+                        more = f" and {gone.size - 1} more" if gone.size > 1 else ""
+                        raise DataError(
+                            f"{path}: condition {_fmt(self.keys[c])}, {channel} has {int(mask.sum())} of the {grid.size} angles of the grid "
+                            f"(missing {float(gone[0])!r}°{more}); every condition needs every channel on the {size}"
+                        )
+                    mine = angles[mask]
+                    if mine.size == grid.size:
+                        gap = np.abs(mine - grid)
+                        k = int(np.argmax(gap))
+                        raise DataError(
+                            f"{path}: {what} differ from {other} by up to {_deg(float(gap[k]))}° at angle index {k} of the {grid.size}-angle grid "
+                            f"({float(mine[k])!r} against {float(grid[k])!r}); every condition needs every channel on the {size}: "
+                            "export the same angle values (same rounding) for every condition"
+                        )
+                    stray = angles[mask & ~ref]
+                    near = float(np.min(np.abs(grid - stray[0]))) if grid.size else float("nan")
+                    raise DataError(
+                        f"{path}: {what} ({mine.size}) are not {other} {grid.size}: {float(stray[0])!r}° is {_deg(near)}° off the nearest angle of the grid; "
+                        f"every condition needs every channel on the {size}"
+                    )
+        raise DataError(f"{path}: missing channels or angles; every condition needs every channel on the {size}")  # not reached
 
     def _reorder(self, order_s: np.ndarray, order_k: np.ndarray) -> np.ndarray:
         """Slots into vocabulary order and angles ascending, a block of conditions at a time (no second full array)."""
@@ -675,6 +797,11 @@ class _GridBuilder:
                 part[...] = part[:, order_s][:, :, order_k]
         self.values = np.empty((0, 0, 0))
         return values
+
+
+def _deg(value: float) -> str:
+    """An angle difference in degrees for a message: 1e-9, 0.0625, 1.41."""
+    return f"{value:.3g}".replace("e-0", "e-").replace("e+0", "e+")
 
 
 def _signal_chunks(path: Path, *, progress: bool | None) -> Iterator[pd.DataFrame]:

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import difflib
 import os
+import reprlib
 import warnings
 from typing import Iterable
 
@@ -107,6 +108,26 @@ class PressureUnitWarning(DataWarning):
     """Pressures between 1.5 and 10 in ``pressure_MPa`` look like bar."""
 
 
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 40
+_REPR.maxlist = 6
+
+
+def preview(value: object, limit: int = 40) -> str:
+    """``repr(value)`` cut to about ``limit`` characters, for one-line messages.
+
+    A column or channel name read from a file can be the whole header line of a
+    file with the wrong separator; a message quotes it through this so that it
+    stays one short line.
+    """
+    if isinstance(value, str):
+        return repr(value) if len(value) <= limit else f"{value[:limit]!r}… ({len(value):,} characters)"
+    text = _REPR.repr(value)
+    if isinstance(value, (list, tuple, set)) and len(value) > _REPR.maxlist:
+        text += f" ({len(value):,} items)"
+    return text
+
+
 # ------------------------------------------------------------------ conditions table
 def _closest(name: str, valid: Iterable[str]) -> str | None:
     """The valid column a misspelt ``name`` most likely meant (case first, then edit distance)."""
@@ -138,7 +159,7 @@ def check_condition_columns(columns: Iterable[object], path: str | os.PathLike) 
             continue
         guess = _closest(name, CONDITIONS_TABLE_COLUMNS)
         hint = f"did you mean {guess}?" if guess else f"valid columns: {', '.join(CONDITIONS_TABLE_COLUMNS)}"
-        raise DataError(f"{path}: unknown column {name!r}; {hint}")
+        raise DataError(f"{path}: unknown column {preview(name)}; {hint}")
 
 
 def note_rated_values(columns: Iterable[object], path: str | os.PathLike) -> list[str]:

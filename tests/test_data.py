@@ -232,8 +232,8 @@ def test_long_csv_import_loads_no_scipy(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     "mutate, message",
     [
-        (lambda sig, cond: (sig.drop(sig.index[5]), cond), "missing channel or angles for condition"),
-        (lambda sig, cond: (sig[~((sig.condition == 1) & (sig.response == "U2"))], cond), "missing channel or angles for condition 1"),
+        (lambda sig, cond: (sig.drop(sig.index[5]), cond), r"condition 0, crown U2 has 3 of the 4 angles of the grid \(missing -90\.0°\); every condition needs"),
+        (lambda sig, cond: (sig[~((sig.condition == 1) & (sig.response == "U2"))], cond), "condition 1 has no rows for crown U2; every condition needs every channel"),
         (lambda sig, cond: (pd.concat([sig, sig.iloc[[7]]]), cond), "duplicate row for condition"),
         (lambda sig, cond: (sig.assign(value=sig.value.where(sig.index != 3)), cond), "column 'value' has a missing or non-numeric value at data row 4"),
         (lambda sig, cond: (sig.assign(position=sig.position.where(sig.index != 0, "hub")), cond), r"unknown position names \['hub'\]"),

@@ -213,3 +213,85 @@ def test_placement_script_dispatches_import(tmp_path: Path, frames: Frames) -> N
                          capture_output=True, text=True, env=env, timeout=120)
     assert bad.returncode == 2 and bad.stderr.strip() == f"placement import: error: {tmp_path / 'nope.csv'}: no such file"
     assert not (tmp_path / "b.npz").exists()
+
+
+# ------------------------------------------- messages that point the right way (issue 22)
+def import_fails(tmp_path: Path, sig: Path, cond: Path, capsys) -> str:
+    """Run ``placement import`` as a user does; it must exit 2 with one line on stderr and write nothing."""
+    out = tmp_path / "out"
+    out.mkdir(exist_ok=True)
+    capsys.readouterr()
+    assert cli.main(["import", str(sig), str(cond), "-o", str(out / "my_tire.npz"), "--no-progress"]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert err.startswith("placement import: error: ") and "\n" not in err, err
+    assert len(err) < 400, err
+    assert list(out.iterdir()) == [] and captured.out == ""
+    return err
+
+
+def test_import_names_the_condition_whose_angles_differ_and_the_real_grid(tmp_path: Path, tire: Signals, frames: Frames, capsys) -> None:
+    sig, cond = frames
+    shifted = sig.assign(angle_deg=np.where(sig["condition"] == 5, sig["angle_deg"] + 1e-9, sig["angle_deg"]))
+    err = import_fails(tmp_path, *write(tmp_path, shifted, cond), capsys)
+    n = tire.n_samples
+    assert "signals.csv: condition 5's angles differ from condition 0's by up to 1e-9° at angle index " in err
+    assert f"of the {n}-angle grid" in err and f"{2 * n}-angle" not in err
+    assert "same rounding" in err
+
+
+def test_import_names_one_channel_off_the_grid(tmp_path: Path, frames: Frames, capsys) -> None:
+    sig, cond = frames
+    one = (sig["condition"] == 7) & (sig["position"] == "crown") & (sig["response"] == "LE2")
+    err = import_fails(tmp_path, *write(tmp_path, sig.assign(angle_deg=sig["angle_deg"].where(~one, sig["angle_deg"] + 0.25)), cond), capsys)
+    assert "condition 7's crown LE2 angles differ from the other channels' (condition 0's grid) by up to 0.25°" in err
+
+
+def test_import_names_the_missing_angle_of_a_channel(tmp_path: Path, tire: Signals, frames: Frames, capsys) -> None:
+    sig, cond = frames
+    gap = (sig["condition"] == 4) & (sig["position"] == "shoulder_r") & (sig["response"] == "U1") & (sig["angle_deg"] == 0)
+    err = import_fails(tmp_path, *write(tmp_path, sig[~gap], cond), capsys)
+    n = tire.n_samples
+    assert f"condition 4, shoulder_r U1 has {n - 1} of the {n} angles of the grid (missing 0.0°)" in err
+
+
+def test_import_names_a_missing_channel(tmp_path: Path, frames: Frames, capsys) -> None:
+    sig, cond = frames
+    err = import_fails(tmp_path, *write(tmp_path, sig[~((sig["condition"] == 9) & (sig["response"] == "A3"))], cond), capsys)
+    assert "condition 9 has no rows for rim_l A3; every condition needs every channel of the file (7 positions × 9 responses" in err
+
+
+@pytest.mark.parametrize("which", ["signals", "conditions"])
+@pytest.mark.parametrize("sep, name", [(";", "semicolon"), ("\t", "tab")])
+def test_import_says_the_file_has_another_separator(tmp_path: Path, frames: Frames, capsys, which: str, sep: str, name: str) -> None:
+    sig_path, cond_path = write(tmp_path, *frames)
+    path = sig_path if which == "signals" else cond_path
+    pd.read_csv(path).to_csv(path, index=False, sep=sep, decimal=",")  # a spreadsheet in a comma-decimal locale
+    err = import_fails(tmp_path, sig_path, cond_path, capsys)
+    assert f"{path}: looks {name}-separated" in err
+    assert "export it with commas between columns and decimal points in numbers" in err
+    assert "characters)" in err or which == "signals"  # the long header is cut short
+
+
+def test_import_says_a_comma_separated_file_has_decimal_commas(tmp_path: Path, frames: Frames, capsys) -> None:
+    sig_path, cond_path = write(tmp_path, *frames)
+    text = sig_path.read_text().splitlines()
+    rows = [text[0]] + [",".join(line.split(",")[:4] + [line.split(",")[4].replace(".", ",")]) for line in text[1:]]
+    sig_path.write_text("\n".join(rows) + "\n")
+    err = import_fails(tmp_path, sig_path, cond_path, capsys)
+    assert f"{sig_path}: data row " in err and "fields for 5 columns: decimal commas?" in err and "decimal points" in err
+
+
+def test_import_says_a_quoted_decimal_comma_is_one(tmp_path: Path, frames: Frames, capsys) -> None:
+    sig, cond = frames
+    sig_path, cond_path = write(tmp_path, sig, cond)
+    sig.to_csv(sig_path, index=False, decimal=",", float_format="%.6f")  # pandas quotes "1187,300000"
+    err = import_fails(tmp_path, sig_path, cond_path, capsys)
+    assert "column 'angle_deg' is '-180,000000' at data row 1, a decimal comma; export it with commas" in err
+
+
+def test_import_cuts_a_long_unknown_column_name_short(tmp_path: Path, frames: Frames, capsys) -> None:
+    sig, cond = frames
+    long_name = "slip ratio as exported by the post-processor, dimensionless " * 8
+    err = import_fails(tmp_path, *write(tmp_path, sig, cond.rename(columns={"slip_ratio": long_name})), capsys)
+    assert "conditions.csv: unknown column 'slip ratio as exported by the post-proce'… (480 characters); " in err, err
