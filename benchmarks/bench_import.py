@@ -17,7 +17,9 @@ Times ``pandas.read_csv`` alone (C engine, and pyarrow when installed) against
 rounds in which the readers take turns going first, warm (after one call of
 each, as a long-running Python session meets it) and cold (the first call in a
 fresh interpreter, as ``placement import`` meets it: the ratio then includes
-whatever the import loads on its first call).  Prints the ratios against the C
+whatever the import loads on its first call), and the whole ``placement import``
+command (interpreter start, imports, parsing, checks and writing the dataset)
+against the warm ``pandas.read_csv`` of this process.  Prints the ratios against the C
 engine and the peak memory of each (measured in a forked child, Python/numpy
 allocations by tracemalloc and the child's peak resident set growth).
 
@@ -196,6 +198,23 @@ def peak_memory(fn: Callable[[], object]) -> tuple[float, float]:
     return result
 
 
+def command_seconds(signals: Path, conditions: Path, repeat: int, folder: Path) -> float:
+    """Median wall time (s) of the whole ``placement import`` command, interpreter start to dataset written."""
+    root = str(Path(placement.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    out = folder / "placement_bench_import.npz"
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "placement.cli", "import", str(signals), str(conditions), "-o", str(out), "--no-progress"],
+            capture_output=True, env=env, cwd=root, check=True,
+        )
+        times.append(time.perf_counter() - t0)
+    out.unlink(missing_ok=True)
+    return statistics.median(times)
+
+
 def bench_shape(shape: str, args: argparse.Namespace) -> None:
     """Print the table of one file shape."""
     signals, conditions = generate(args.conditions, args.samples, args.cache, shape)
@@ -213,6 +232,7 @@ def bench_shape(shape: str, args: argparse.Namespace) -> None:
     readers["read_long_csv"] = ours
     memory = {name: peak_memory(fn) for name, fn in readers.items()}  # first: forked children start small
     cold_ours, cold_pandas, cold = cold_ratio(signals, conditions, args.repeat)
+    command = command_seconds(signals, conditions, args.repeat, args.cache)
     times = alternating_medians(readers, args.repeat)
     final = ours()
     final_mib = final.values.nbytes / 2**20  # type: ignore[attr-defined]
@@ -223,7 +243,8 @@ def bench_shape(shape: str, args: argparse.Namespace) -> None:
         traced, rss = memory[name]
         print(f"{name:34s} {t:8.2f} {t / baseline:9.2f} {traced:11.1f} {traced / final_mib:8.2f} {rss:9.1f}")
     print(f"{'read_long_csv, first call (cold)':34s} {cold_ours:8.2f} {cold:9.2f}   (pandas.read_csv in the same fresh process: {cold_pandas:.2f} s)")
-    print(f"(ratios against pandas.read_csv, C engine; median of {args.repeat} alternating rounds; cold: median of {args.repeat} fresh interpreters)")
+    print(f"{'placement import (whole command)':34s} {command:8.2f} {command / baseline:9.2f}   (its own process, from interpreter start to the dataset written)")
+    print(f"(ratios against pandas.read_csv, C engine, in this process; median of {args.repeat} alternating rounds; cold: median of {args.repeat} fresh interpreters)")
     print()
 
 

@@ -12,7 +12,8 @@ with ``allow_pickle=False``: plain arrays and one JSON string, nothing executabl
 
 External data (:func:`read_long_csv`, or ``placement import`` on the command line)
 comes in a *long* format that any FE post-processor or rig logger can write; the
-full description, with axes, signs and the checks, is docs/data-format.md:
+full description, with axes, signs and the checks, is docs/data-format.md.  Both
+tables are comma-separated with decimal points:
 
 ``signals.csv``
     one row per condition, position, response and angle::
