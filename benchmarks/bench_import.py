@@ -19,7 +19,8 @@ each, as a long-running Python session meets it) and cold (the first call in a
 fresh interpreter, as ``placement import`` meets it: the ratio then includes
 whatever the import loads on its first call), and the whole ``placement import``
 command (interpreter start, imports, parsing, checks and writing the dataset)
-against the warm ``pandas.read_csv`` of this process.  Prints the ratios against the C
+against the warm ``pandas.read_csv`` of this process and against a process that
+only imports pandas and reads the file.  Prints the ratios against the C
 engine and the peak memory of each (measured in a forked child, Python/numpy
 allocations by tracemalloc and the child's peak resident set growth).
 
@@ -198,21 +199,26 @@ def peak_memory(fn: Callable[[], object]) -> tuple[float, float]:
     return result
 
 
-def command_seconds(signals: Path, conditions: Path, repeat: int, folder: Path) -> float:
-    """Median wall time (s) of the whole ``placement import`` command, interpreter start to dataset written."""
+def command_seconds(signals: Path, conditions: Path, repeat: int, folder: Path) -> tuple[float, float]:
+    """Median wall times (s) of two whole processes, taking turns: ``placement import`` and a bare ``pandas.read_csv``.
+
+    The command runs from interpreter start to the dataset written; the pandas
+    process imports pandas and reads the file, the least any Python import of it
+    costs.
+    """
     root = str(Path(placement.__file__).resolve().parents[1])
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
     out = folder / "placement_bench_import.npz"
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        subprocess.run(
-            [sys.executable, "-m", "placement.cli", "import", str(signals), str(conditions), "-o", str(out), "--no-progress"],
-            capture_output=True, env=env, cwd=root, check=True,
-        )
-        times.append(time.perf_counter() - t0)
+    command = [sys.executable, "-m", "placement.cli", "import", str(signals), str(conditions), "-o", str(out), "--no-progress"]
+    bare = [sys.executable, "-c", f"import pandas; pandas.read_csv({str(signals)!r})"]
+    times: dict[int, list[float]] = {0: [], 1: []}
+    for r in range(repeat):
+        for which in (0, 1) if r % 2 == 0 else (1, 0):
+            t0 = time.perf_counter()
+            subprocess.run(command if which == 0 else bare, capture_output=True, env=env, cwd=root, check=True)
+            times[which].append(time.perf_counter() - t0)
     out.unlink(missing_ok=True)
-    return statistics.median(times)
+    return statistics.median(times[0]), statistics.median(times[1])
 
 
 def bench_shape(shape: str, args: argparse.Namespace) -> None:
@@ -232,7 +238,7 @@ def bench_shape(shape: str, args: argparse.Namespace) -> None:
     readers["read_long_csv"] = ours
     memory = {name: peak_memory(fn) for name, fn in readers.items()}  # first: forked children start small
     cold_ours, cold_pandas, cold = cold_ratio(signals, conditions, args.repeat)
-    command = command_seconds(signals, conditions, args.repeat, args.cache)
+    command, bare = command_seconds(signals, conditions, args.repeat, args.cache)
     times = alternating_medians(readers, args.repeat)
     final = ours()
     final_mib = final.values.nbytes / 2**20  # type: ignore[attr-defined]
@@ -243,7 +249,10 @@ def bench_shape(shape: str, args: argparse.Namespace) -> None:
         traced, rss = memory[name]
         print(f"{name:34s} {t:8.2f} {t / baseline:9.2f} {traced:11.1f} {traced / final_mib:8.2f} {rss:9.1f}")
     print(f"{'read_long_csv, first call (cold)':34s} {cold_ours:8.2f} {cold:9.2f}   (pandas.read_csv in the same fresh process: {cold_pandas:.2f} s)")
-    print(f"{'placement import (whole command)':34s} {command:8.2f} {command / baseline:9.2f}   (its own process, from interpreter start to the dataset written)")
+    print(
+        f"{'placement import (whole command)':34s} {command:8.2f} {command / baseline:9.2f}   (its own process, interpreter start to dataset written; "
+        f"{command / bare:.2f} × a process that imports pandas and calls read_csv, {bare:.2f} s)"
+    )
     print(f"(ratios against pandas.read_csv, C engine, in this process; median of {args.repeat} alternating rounds; cold: median of {args.repeat} fresh interpreters)")
     print()
 

@@ -750,8 +750,9 @@ class _GridBuilder:
                     channel = f"{POSITIONS[p]} {RESPONSES[r]}"
                     s = int(self.slot_of[p, r])
                     if s < 0 or not seen[c, s].any():
+                        who = "no condition has" if s < 0 else f"condition {_fmt(self.keys[c])} has no"
                         raise DataError(
-                            f"{path}: condition {_fmt(self.keys[c])} has no rows for {channel}; every condition needs every channel "
+                            f"{path}: {who} rows for {channel}; every condition needs every channel "
                             f"of the file ({n_channels}, the product of the positions and responses present) on the {size}"
                         )
                     if inverse[c, s] == common:
@@ -930,7 +931,9 @@ def read_long_csv(
     ------
     DataError
         One line naming the file and the problem: missing, empty or unreadable
-        files, unknown or missing columns, missing channels or angles,
+        files, a file separated by semicolons or tabs or with decimal commas,
+        unknown or missing columns, missing channels or angles (naming the
+        condition off the grid most channels share, and how it differs),
         duplicate rows, NaN or non-numeric values, unknown positions or
         responses, conditions without signals (or the reverse), and the unit
         and convention mistakes listed in :mod:`placement.importing`.

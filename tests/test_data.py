@@ -234,6 +234,7 @@ def test_long_csv_import_loads_no_scipy(tmp_path: Path) -> None:
     [
         (lambda sig, cond: (sig.drop(sig.index[5]), cond), r"condition 0, crown U2 has 3 of the 4 angles of the grid \(missing -90\.0°\); every condition needs"),
         (lambda sig, cond: (sig[~((sig.condition == 1) & (sig.response == "U2"))], cond), "condition 1 has no rows for crown U2; every condition needs every channel"),
+        (lambda sig, cond: (sig[~((sig.position == "crown") & (sig.response == "U2"))], cond), "no condition has rows for crown U2; every condition needs every channel of the file \\(2 positions × 2 responses"),
         (lambda sig, cond: (pd.concat([sig, sig.iloc[[7]]]), cond), "duplicate row for condition"),
         (lambda sig, cond: (sig.assign(value=sig.value.where(sig.index != 3)), cond), "column 'value' has a missing or non-numeric value at data row 4"),
         (lambda sig, cond: (sig.assign(position=sig.position.where(sig.index != 0, "hub")), cond), r"unknown position names \['hub'\]"),
@@ -245,7 +246,7 @@ def test_long_csv_import_loads_no_scipy(tmp_path: Path) -> None:
         (lambda sig, cond: (sig[sig.condition != 2], cond), "condition 2 has no rows in"),
         (lambda sig, cond: (sig, pd.concat([cond, cond.iloc[[0]]])), "duplicate condition 0"),
     ],
-    ids=["gap", "channel", "dup", "nan", "position", "response", "column", "force", "inf", "orphan", "silent", "dupcond"],
+    ids=["gap", "channel", "product", "dup", "nan", "position", "response", "column", "force", "inf", "orphan", "silent", "dupcond"],
 )
 def test_long_csv_rejects_bad_input_in_one_line(tmp_path: Path, mutate, message) -> None:
     s = make_signals(n=3, n_samples=4, positions=("crown", "sidewall_r"), responses=("A1", "U2"))
