@@ -458,3 +458,24 @@ def test_random_bytes_as_csv_give_only_data_error(tmp_path_factory, data: bytes,
     target.write_bytes(body)
     with pytest.raises(DataError):
         read_long_csv(sig, cond)
+
+
+def test_bench_import_fe_shape_reads_back_as_its_rounded_values(tmp_path: Path) -> None:
+    """The FE-shaped file of benchmarks/bench_import.py: FE column and row order, %.7g numbers, read back exactly."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_import.py"
+    spec = importlib.util.spec_from_file_location("bench_import", path)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    sig, cond = bench.generate(3, 16, tmp_path, "fe")
+    lines = sig.read_text().splitlines()
+    assert lines[0] == "condition,response,position,angle_deg,value"
+    assert [line.split(",")[1:3] for line in lines[1:3]] == [["A1", "rim_l"]] * 2 and lines[17].split(",")[1:3] == ["A1", "sidewall_l"]
+    back = read_long_csv(sig, cond, checks=False)
+    model_sig, model_cond = bench.generate(3, 16, tmp_path, "model")
+    exact = read_long_csv(model_sig, model_cond, checks=False)
+    rounded = np.vectorize(lambda v: float(f"{v:.7g}"))(exact.values)
+    np.testing.assert_array_equal(back.values, rounded)
+    assert back.positions == exact.positions and back.responses == exact.responses
