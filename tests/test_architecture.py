@@ -24,6 +24,7 @@ FLOORS: tuple[tuple[str, ...], ...] = (
     # parts that know only the vocabulary
     (
         "placement.sensors",
+        "placement.measurable",
         "placement.features",
         "placement.designs",
         "placement.estimator",

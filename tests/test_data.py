@@ -193,11 +193,37 @@ def test_long_csv_fills_missing_condition_columns_and_derives_spin(tmp_path: Pat
     assert back.derived[["contact_half_length_m", "deflection_m", "rolling_radius_m"]].isna().all().all()  # oracles: never guessed
 
 
+def test_import_and_features_share_one_geometry_rule() -> None:
+    """read_long_csv and the features take spin and liner radius from the one scipy-free rule."""
+    import placement.data as data
+    import placement.features as features
+    from placement.measurable import measurable_geometry
+
+    assert data.measurable_geometry is measurable_geometry
+    assert features.measurable_geometry is measurable_geometry
+
+def test_long_csv_import_loads_no_scipy(tmp_path: Path) -> None:
+    """A one-shot `placement import` must not pay for scipy's import (longer than parsing a large export)."""
+    import subprocess
+    import sys
+
+    sig, cond = write_long(tmp_path, make_signals(n=3, n_samples=12))
+    code = (
+        "import sys, warnings; warnings.simplefilter('ignore'); from placement.data import read_long_csv; "
+        f"read_long_csv({str(sig)!r}, {str(cond)!r}); print(sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))"
+    )
+    root = str(Path(__file__).resolve().parents[1])
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
 @pytest.mark.parametrize(
     "mutate, message",
     [
-        (lambda sig, cond: (sig.drop(sig.index[5]), cond), "missing channel or angles for condition"),
-        (lambda sig, cond: (sig[~((sig.condition == 1) & (sig.response == "U2"))], cond), "missing channel or angles for condition 1"),
+        (lambda sig, cond: (sig.drop(sig.index[5]), cond), r"condition 0, crown U2 has 3 of the 4 angles of the grid \(missing -90\.0°\); every condition needs"),
+        (lambda sig, cond: (sig[~((sig.condition == 1) & (sig.response == "U2"))], cond), "condition 1 has no rows for crown U2; every condition needs every channel"),
+        (lambda sig, cond: (sig[~((sig.position == "crown") & (sig.response == "U2"))], cond), "no condition has rows for crown U2; every condition needs every channel of the file \\(2 positions × 2 responses"),
         (lambda sig, cond: (pd.concat([sig, sig.iloc[[7]]]), cond), "duplicate row for condition"),
         (lambda sig, cond: (sig.assign(value=sig.value.where(sig.index != 3)), cond), "column 'value' has a missing or non-numeric value at data row 4"),
         (lambda sig, cond: (sig.assign(position=sig.position.where(sig.index != 0, "hub")), cond), r"unknown position names \['hub'\]"),
@@ -209,7 +235,7 @@ def test_long_csv_fills_missing_condition_columns_and_derives_spin(tmp_path: Pat
         (lambda sig, cond: (sig[sig.condition != 2], cond), "condition 2 has no rows in"),
         (lambda sig, cond: (sig, pd.concat([cond, cond.iloc[[0]]])), "duplicate condition 0"),
     ],
-    ids=["gap", "channel", "dup", "nan", "position", "response", "column", "force", "inf", "orphan", "silent", "dupcond"],
+    ids=["gap", "channel", "product", "dup", "nan", "position", "response", "column", "force", "inf", "orphan", "silent", "dupcond"],
 )
 def test_long_csv_rejects_bad_input_in_one_line(tmp_path: Path, mutate, message) -> None:
     s = make_signals(n=3, n_samples=4, positions=("crown", "sidewall_r"), responses=("A1", "U2"))
@@ -421,3 +447,24 @@ def test_random_bytes_as_csv_give_only_data_error(tmp_path_factory, data: bytes,
     target.write_bytes(body)
     with pytest.raises(DataError):
         read_long_csv(sig, cond)
+
+
+def test_bench_import_fe_shape_reads_back_as_its_rounded_values(tmp_path: Path) -> None:
+    """The FE-shaped file of benchmarks/bench_import.py: FE column and row order, %.7g numbers, read back exactly."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_import.py"
+    spec = importlib.util.spec_from_file_location("bench_import", path)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    sig, cond = bench.generate(3, 16, tmp_path, "fe")
+    lines = sig.read_text().splitlines()
+    assert lines[0] == "condition,response,position,angle_deg,value"
+    assert [line.split(",")[1:3] for line in lines[1:3]] == [["A1", "rim_l"]] * 2 and lines[17].split(",")[1:3] == ["A1", "sidewall_l"]
+    back = read_long_csv(sig, cond, checks=False)
+    model_sig, model_cond = bench.generate(3, 16, tmp_path, "model")
+    exact = read_long_csv(model_sig, model_cond, checks=False)
+    rounded = np.vectorize(lambda v: float(f"{v:.7g}"))(exact.values)
+    np.testing.assert_array_equal(back.values, rounded)
+    assert back.positions == exact.positions and back.responses == exact.responses
