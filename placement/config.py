@@ -523,7 +523,7 @@ ToleranceSpec = _tagged(
 
 
 def _default_spread() -> dict[str, Any]:
-    from .robustness import DEFAULT_SPREAD
+    from .tire.variants import DEFAULT_SPREAD
 
     return {
         k: UniformTolerance(distribution="uniform", low=t.low, high=t.high)
@@ -549,7 +549,7 @@ class RobustnessConfig(_Model):
     def _known_parameters(cls, value: dict[str, Any]) -> dict[str, Any]:
         import dataclasses
 
-        from .robustness import CONDITION_KEYS
+        from .tire.variants import CONDITION_KEYS
         from .tire import TireModel
 
         names = [f.name for f in dataclasses.fields(TireModel) if f.type in ("float", float)] + list(CONDITION_KEYS)
@@ -562,7 +562,7 @@ class RobustnessConfig(_Model):
 
     def tolerances(self) -> dict[str, Any]:
         """``spread`` as :class:`placement.robustness.Tolerance` objects."""
-        from .robustness import Tolerance
+        from .tire.variants import Tolerance
 
         return {
             k: Tolerance("uniform", v.low, v.high) if isinstance(v, UniformTolerance) else Tolerance("normal", sd=v.sd)
@@ -1081,7 +1081,7 @@ def _check_robustness(config: StudyConfig) -> None:
     """Every variant the tolerances allow must be a tire the model accepts (checked at the extremes)."""
     if not config.robustness.variants or config.data.source != "model":
         return
-    from .robustness import variant_model
+    from .tire.variants import variant_model
 
     tolerances = config.robustness.tolerances()
     for k, t in tolerances.items():
