@@ -48,7 +48,50 @@ from . import belt, contact
 from .geometry import angle_grid, as_conditions
 from .responses import neutral_radius, position_responses
 
-__all__ = ["TireModel"]
+__all__ = ["TireModel", "PER_CONDITION_KEYS"]
+
+#: Parameters of :class:`TireModel` that :meth:`TireModel.simulate_tires` takes per
+#: condition (one tire per condition, vectorised): the ones the tire line varies
+#: (:mod:`.line`).  Each enters the chain through elementwise laws (patch, forces,
+#: strips, belt tail) or one modal stiffness per condition (ring and string), so a
+#: batch of different tires costs what a batch of one tire costs.
+PER_CONDITION_KEYS: tuple[str, ...] = (
+    "outer_radius_m",
+    "radial_stiffness_N_per_m",
+    "contact_length_m",
+    "slip_stiffness_N",
+    "cornering_stiffness_N_per_rad",
+    "belt_bending_stiffness_Nm2",
+    "relaxation_length_m",
+    "sidewall_bulge_gain",
+)
+
+
+class _PerTire:
+    """The model seen by the chain with some parameters per condition (arrays of shape (n,)).
+
+    Every other attribute is the model's own; :meth:`rows` slices the arrays for a chunk.
+    """
+
+    __slots__ = ("_base", "_over")
+
+    def __init__(self, base: "TireModel", over: Mapping[str, np.ndarray]) -> None:
+        self._base = base
+        self._over = dict(over)
+
+    def __getattr__(self, name: str):
+        over = object.__getattribute__(self, "_over")
+        if name in over:
+            return over[name]
+        return getattr(object.__getattribute__(self, "_base"), name)
+
+    def rows(self, rows: slice) -> "_PerTire":
+        return _PerTire(self._base, {k: v[rows] for k, v in self._over.items()})
+
+
+def _col(value: float | np.ndarray) -> float | np.ndarray:
+    """A per-condition parameter as an (n, 1) column; a scalar as it is."""
+    return value[:, None] if np.ndim(value) else value
 
 # Minimum internal resolution: the patch spans ±0.25 rad, the entry/exit peaks
 # a few mm; 512 points per revolution put one sample every 3.7 mm.
@@ -248,9 +291,12 @@ class TireModel:
         DataFrame, shape (n, 3)
             ``Fx, Fy, Fz`` in N.
         """
-        cond = as_conditions(conditions)
+        return self._forces(as_conditions(conditions), self)
+
+    @staticmethod
+    def _forces(cond: pd.DataFrame, tire: "TireModel | _PerTire") -> pd.DataFrame:
         f = contact.brush_forces(
-            self, cond["slip_ratio"].to_numpy(), cond["slip_angle_deg"].to_numpy(), cond["load_N"].to_numpy(), cond["friction"].to_numpy()
+            tire, cond["slip_ratio"].to_numpy(), cond["slip_angle_deg"].to_numpy(), cond["load_N"].to_numpy(), cond["friction"].to_numpy()
         )
         return pd.DataFrame({k: f[k] for k in FORCES})
 
@@ -267,10 +313,11 @@ class TireModel:
         cond = as_conditions(conditions)
         return self._derived(cond)
 
-    def _derived(self, cond: pd.DataFrame) -> pd.DataFrame:
-        pat = contact.patch(self, cond["load_N"].to_numpy(), cond["pressure_MPa"].to_numpy())
+    def _derived(self, cond: pd.DataFrame, tire: "TireModel | _PerTire | None" = None) -> pd.DataFrame:
+        tire = self if tire is None else tire
+        pat = contact.patch(tire, cond["load_N"].to_numpy(), cond["pressure_MPa"].to_numpy())
         f = contact.brush_forces(
-            self, cond["slip_ratio"].to_numpy(), cond["slip_angle_deg"].to_numpy(), cond["load_N"].to_numpy(), cond["friction"].to_numpy()
+            tire, cond["slip_ratio"].to_numpy(), cond["slip_angle_deg"].to_numpy(), cond["load_N"].to_numpy(), cond["friction"].to_numpy()
         )
         spin = cond["speed_kmh"].to_numpy() / 3.6 * (1.0 + cond["slip_ratio"].to_numpy()) / pat["rolling_radius_m"]
         return pd.DataFrame(
@@ -371,26 +418,83 @@ class TireModel:
         ConfigError
             ``n_samples`` < 16 or a non-float ``dtype``.
         """
+        return self._simulate(as_conditions(conditions), None, n_samples, dtype)
+
+    def simulate_tires(
+        self,
+        conditions: pd.DataFrame | Mapping[str, object],
+        deviations: Mapping[str, np.ndarray],
+        *,
+        n_samples: int = 512,
+        dtype: type | np.dtype = np.float32,
+    ) -> Signals:
+        """Like :meth:`simulate`, each condition on its own tire.
+
+        Parameters
+        ----------
+        conditions : DataFrame or mapping
+            As for :meth:`simulate`; ``n`` rows.
+        deviations : mapping of str to array, shape (n,)
+            Relative deviation of a parameter of :data:`PER_CONDITION_KEYS` per
+            condition: condition ``i`` runs on this model with that parameter
+            scaled by ``1 + deviations[key][i]``.  Missing keys stay nominal.
+        n_samples, dtype : keyword-only
+            As for :meth:`simulate`.
+
+        Returns
+        -------
+        Signals
+            As :meth:`simulate`; the liner radius in ``derived`` is the nominal one
+            (no key varies it), ``meta`` this model's nominal parameters.  With all
+            deviations zero the result equals :meth:`simulate`'s bit for bit.
+
+        Raises
+        ------
+        ConfigError
+            A key outside :data:`PER_CONDITION_KEYS`, a deviation array of the wrong
+            length, not finite, or making a parameter ≤ 0 or the outer radius smaller
+            than the belt's.
+        """
+        cond = as_conditions(conditions)
+        n = len(cond)
+        over = {}
+        for key, dev in deviations.items():
+            if key not in PER_CONDITION_KEYS:
+                raise ConfigError(f"simulate_tires: {key!r} cannot vary per condition; choose from {list(PER_CONDITION_KEYS)}")
+            d = np.asarray(dev, dtype=float).reshape(-1)
+            if d.shape != (n,) or not np.isfinite(d).all():
+                raise ConfigError(f"simulate_tires: deviations[{key!r}] must be {n} finite numbers, one per condition")
+            value = float(getattr(self, key)) * (1.0 + d)
+            if (value <= 0).any():
+                raise ConfigError(f"simulate_tires: deviations[{key!r}] makes {key} <= 0; keep deviations above -1")
+            over[key] = value
+        if "outer_radius_m" in over and not (over["outer_radius_m"] > self._belt_radius_m).all():
+            raise ConfigError("simulate_tires: deviations['outer_radius_m'] puts the tread inside the belt; narrow the wear")
+        return self._simulate(cond, _PerTire(self, over) if over else None, n_samples, dtype)
+
+    def _simulate(self, cond: pd.DataFrame, tires: "_PerTire | None", n_samples: int, dtype: type | np.dtype) -> Signals:
+        """:meth:`simulate` on validated conditions, optionally with per-condition parameters."""
         if isinstance(n_samples, bool) or not isinstance(n_samples, (int, np.integer)) or n_samples < 16:
             raise ConfigError(f"simulate: n_samples must be an integer >= 16, got {n_samples!r}")
         dtype = np.dtype(dtype)
         if dtype.kind != "f":
             raise ConfigError(f"simulate: dtype must be a floating type such as float32, got {dtype}")
-        cond = as_conditions(conditions)
         n = len(cond)
-        derived = self._derived(cond)
-        forces = self.forces(cond)
+        tire = self if tires is None else tires
+        derived = self._derived(cond, tire)
+        forces = self._forces(cond, tire)
         factor = max(1, -(-_MIN_INTERNAL_GRID // int(n_samples)))
         values = np.empty((n, len(POSITIONS), len(RESPONSES), int(n_samples)), dtype=dtype)
         chunk = int(self.chunk_size)
 
         def run(start: int) -> None:
             rows = slice(start, min(start + chunk, n))
+            part = None if tires is None else tires.rows(rows)
             if factor == 1:
-                self._signals(cond.iloc[rows], derived.iloc[rows], forces.iloc[rows], int(n_samples), values[rows])
+                self._signals(cond.iloc[rows], derived.iloc[rows], forces.iloc[rows], int(n_samples), values[rows], part)
             else:
                 block = np.empty((rows.stop - start, len(POSITIONS), len(RESPONSES), int(n_samples) * factor), dtype=dtype)
-                self._signals(cond.iloc[rows], derived.iloc[rows], forces.iloc[rows], int(n_samples) * factor, block)
+                self._signals(cond.iloc[rows], derived.iloc[rows], forces.iloc[rows], int(n_samples) * factor, block, part)
                 values[rows] = block[..., ::factor]
 
         starts = range(0, n, chunk)
@@ -427,7 +531,7 @@ class TireModel:
         """
         return neutral_radius(np.array([self.shoulder_radius_m, self.liner_radius_m, self.shoulder_radius_m]))
 
-    def _strips(self, cond: pd.DataFrame, derived: pd.DataFrame, forces: pd.DataFrame) -> dict[str, np.ndarray]:
+    def _strips(self, cond: pd.DataFrame, derived: pd.DataFrame, forces: pd.DataFrame, outer_radius_m: float | np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Deflection, half-length and contact angle of the three belt strips, shape (n, 3)."""
         delta = derived["deflection_m"].to_numpy()
         a = derived["contact_half_length_m"].to_numpy()
@@ -442,12 +546,13 @@ class TireModel:
         delta_s = delta[:, None] * d_fac
         a_s = a[:, None] * a_fac
         radius = self._strip_radii()[None, :]
-        theta_c = np.arctan(a_s / (self.outer_radius_m - delta_s))
+        outer = self.outer_radius_m if outer_radius_m is None else _col(outer_radius_m)
+        theta_c = np.arctan(a_s / (outer - delta_s))
         # Keep the flat inside the undeformed strip (its edge value w_e ≥ 0).
         theta_c = np.minimum(theta_c, 0.98 * np.arccos(np.clip(1.0 - delta_s / radius, -1.0, 1.0)))
         return {"deflection": delta_s, "half_length": a_s, "theta_c": theta_c, "radius": np.broadcast_to(radius, delta_s.shape)}
 
-    def _tail(self, pressure_MPa: np.ndarray, radius_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _tail(self, pressure_MPa: np.ndarray, radius_m: np.ndarray, bending_Nm2: float | np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Decay λ (per rad) and μ² (per rad²) of the belt outside the patch, shape of the inputs.
 
         With ``belt_tail_from_ring`` (default) the tail is the belt ring's own
@@ -459,7 +564,7 @@ class TireModel:
         ``belt_tail_decay_per_m``, ``belt_tail_wavenumber_per_m``.
         """
         if self.belt_tail_from_ring:
-            ei = self.belt_bending_stiffness_Nm2
+            ei = self.belt_bending_stiffness_Nm2 if bending_Nm2 is None else bending_Nm2
             tension = np.asarray(pressure_MPa, dtype=float) * 1e6 * self.belt_width_m * self._belt_radius_m
             root = np.sqrt(self.belt_radial_foundation_N_per_m2 / ei)
             decay_m = 0.5 * np.sqrt(tension / ei + 2.0 * root)
@@ -469,7 +574,9 @@ class TireModel:
             mu2_m = np.full(np.shape(pressure_MPa), -self.belt_tail_wavenumber_per_m**2)
         return decay_m * radius_m, mu2_m * radius_m**2
 
-    def _signals(self, cond: pd.DataFrame, derived: pd.DataFrame, forces: pd.DataFrame, n_grid: int, out: np.ndarray) -> None:
+    def _signals(
+        self, cond: pd.DataFrame, derived: pd.DataFrame, forces: pd.DataFrame, n_grid: int, out: np.ndarray, tires: "_PerTire | None" = None
+    ) -> None:
         """Write all responses on an ``n_grid`` material grid into ``out``, shape (n, 7, 9, n_grid).
 
         The belt strips are computed in float64; the spectral derivatives and the
@@ -478,7 +585,10 @@ class TireModel:
         """
         n = len(cond)
         tau = angle_grid(n_grid)
-        strips = self._strips(cond, derived, forces)
+        tire = self if tires is None else tires
+        # Per-condition parameters (``simulate_tires``) as arrays, else the scalars.
+        ei = tire.belt_bending_stiffness_Nm2
+        strips = self._strips(cond, derived, forces, tire.outer_radius_m)
         strip_radius = self._strip_radii()
         rb = float(strip_radius[1])  # the crown's ring carries the shear
 
@@ -486,7 +596,7 @@ class TireModel:
         # (n, 3) flattening, so the result reshapes to (n, 3, N) without a copy).
         radius_rows = np.tile(strip_radius, n)
         pressure = cond["pressure_MPa"].to_numpy()
-        decay, mu2 = self._tail(np.repeat(pressure, 3), radius_rows)
+        decay, mu2 = self._tail(np.repeat(pressure, 3), radius_rows, np.repeat(ei, 3) if np.ndim(ei) else ei)
         theta, radius, _ = belt.material_map(
             strips["deflection"].ravel(),
             strips["theta_c"].ravel(),
@@ -509,11 +619,11 @@ class TireModel:
             fx * shape,
             radius=rb,
             pretension_N=pretension,
-            bending_Nm2=self.belt_bending_stiffness_Nm2,
+            bending_Nm2=_col(ei),
             radial_foundation=self.belt_radial_foundation_N_per_m2,
             tangential_foundation=self.belt_tangential_foundation_N_per_m2,
         )
-        decay, mu2 = self._tail(pressure, np.full(n, rb))
+        decay, mu2 = self._tail(pressure, np.full(n, rb), ei)
         parts = belt.split_tangential(u2x, edge=a / rb, decay=decay, mu2=mu2)
         # Deviations from the undeformed strip are small (≲ 0.1 m, ≲ 0.5 rad), so for
         # float32 output single-precision transforms keep ~1e-9 m, far below the
@@ -529,7 +639,7 @@ class TireModel:
         np.subtract(radius, strip_radius[None, :, None], out=fields[:, 0:3], casting="same_kind")
         np.subtract(theta, tau, out=fields[:, 3:6], casting="same_kind")
         fields[:, 9] = belt.lateral_response(
-            fy * shape, radius=rb, foundation=self.lateral_foundation_N_per_m2, relaxation_m=self.relaxation_length_m
+            fy * shape, radius=rb, foundation=self.lateral_foundation_N_per_m2, relaxation_m=_col(tire.relaxation_length_m)
         )
         # Smoothing over a few mm of the liner; third derivatives of the in-plane
         # fields for the liner point's offset from the neutral line (responses).
@@ -543,7 +653,7 @@ class TireModel:
         for lo in range(0, n, _POSITION_BLOCK):
             b = slice(lo, min(lo + _POSITION_BLOCK, n))
             position_responses(
-                self,
+                self if tires is None else tires.rows(b),
                 (f[b, 0:3], df[b, 0:3], d2f[b, 0:3], d3f[b, 0:3]),
                 (f[b, 3:6], df[b, 3:6], d2f[b, 3:6], d3f[b, 3:6]),
                 (f[b, 9], None, d2f[b, 6]),

@@ -238,14 +238,23 @@ def position_responses(
     # belt positions): this stage dominates the run time, so the formulas are
     # arranged for few passes, with the position constants (blend f, bulge,
     # offsets) folded into (7, 1, 1) factors.
-    bulge_gain = model.sidewall_bulge_gain * _BULGE
     f = col(_BLEND)
     r0 = col(_R0)
     z_belt = col(_Z_BELT)
-    side_bulge = col(_SIDE * bulge_gain)
     crown_bend = np.where(_IS_CROWN, 1.0, np.where(_IS_SHOULDER, -1.0, 0.0)) / model.crown_transverse_radius_m
     z_bend = col(_Z * crown_bend)
-    z_meridian = col(_Z * (np.pi / model.sidewall_meridian_length_m) ** 2 * bulge_gain)
+    meridian = (np.pi / model.sidewall_meridian_length_m) ** 2
+    gain = np.asarray(model.sidewall_bulge_gain, dtype=float)
+    if gain.ndim:
+        # One tire per condition (TireModel.simulate_tires): (7, n, 1) factors, the
+        # same float64 products as the scalar branch, cast once.
+        bulge_gain = _BULGE[:, None] * gain[None, :]
+        side_bulge = np.asarray(_SIDE[:, None] * bulge_gain, dtype=dt)[:, :, None]
+        z_meridian = np.asarray(_Z[:, None] * meridian * bulge_gain, dtype=dt)[:, :, None]
+    else:
+        bulge_gain = model.sidewall_bulge_gain * _BULGE
+        side_bulge = col(_SIDE * bulge_gain)
+        z_meridian = col(_Z * meridian * bulge_gain)
     n_grid = out.shape[-1]
     # Ω² as a (1, n, N) row: a (1, n, 1) factor would make n × 7 short inner loops.
     omega2 = np.repeat((spin**2).astype(dt), n_grid).reshape(1, -1, n_grid)
