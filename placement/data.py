@@ -106,6 +106,9 @@ class Signals:
         Names along axes 1 and 2 (a subset of the vocabulary, in vocabulary order).
     meta : dict
         Free-form provenance (source, model parameters); JSON-serialisable.
+    tires : ndarray of str, shape (n_conditions,), optional
+        The tire each condition was simulated or measured on (labels; ``None``: one
+        unnamed tire).  ``placement.tire.simulate_line`` sets it.
     """
 
     values: np.ndarray
@@ -116,6 +119,7 @@ class Signals:
     positions: tuple[str, ...] = POSITIONS
     responses: tuple[str, ...] = RESPONSES
     meta: dict = field(default_factory=dict)
+    tires: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         values = np.asarray(self.values)
@@ -139,6 +143,11 @@ class Signals:
         object.__setattr__(self, "conditions", _frame(self.conditions, CONDITION_COLUMNS, "conditions", n))
         object.__setattr__(self, "forces", _frame(self.forces, FORCES, "forces", n))
         object.__setattr__(self, "derived", _frame(self.derived, DERIVED_COLUMNS, "derived", n))
+        if self.tires is not None:
+            tires = np.asarray(self.tires).astype(str)
+            if tires.shape != (n,):
+                raise DataError(f"Signals.tires: expected one tire label per condition ({n}), got shape {tires.shape}")
+            object.__setattr__(self, "tires", tires)
 
     # ------------------------------------------------------------------ shape
     def __len__(self) -> int:
@@ -214,6 +223,7 @@ class Signals:
             positions=self.positions,
             responses=self.responses,
             meta=dict(self.meta),
+            tires=None if self.tires is None else self.tires[idx],
         )
 
     def to_long(self) -> pd.DataFrame:
@@ -263,6 +273,8 @@ class Signals:
             "responses": np.asarray(self.responses, dtype=str),
             "header": np.asarray(json.dumps({"format": "placement.signals", "version": FORMAT_VERSION, "meta": self.meta})),
         }
+        if self.tires is not None:
+            arrays["tires"] = np.asarray(self.tires, dtype=str)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz")
         os.close(fd)
         try:
@@ -284,6 +296,8 @@ def default_file_mode() -> int:
 
 #: Arrays of a dataset archive, written by :meth:`Signals.save`.
 _DATASET_ARRAYS: tuple[str, ...] = ("header", "values", "angle", "conditions", "forces", "derived", "positions", "responses")
+#: Arrays a dataset may carry (files written before they existed load without them).
+_OPTIONAL_ARRAYS: tuple[str, ...] = ("tires",)
 
 # Errors the readers of numpy, zipfile, gzip and pandas raise on a damaged or foreign
 # file; each becomes one DataError line naming the file.
@@ -356,7 +370,8 @@ def _read_archive(path: Path) -> dict[str, np.ndarray]:
         if missing:
             raise _dataset_error(path, f"not a complete placement dataset (missing arrays {missing})")
         try:
-            return {name: archive[name] for name in _DATASET_ARRAYS}
+            names = _DATASET_ARRAYS + tuple(a for a in _OPTIONAL_ARRAYS if a in archive.files)
+            return {name: archive[name] for name in names}
         except _FILE_ERRORS as exc:
             raise _dataset_error(path, f"unreadable dataset (damaged or truncated: {_one_line(exc)})") from None
 
@@ -397,7 +412,7 @@ def load_dataset(path: str | os.PathLike) -> Signals:
     _check_array(path, "angle", arrays["angle"], kind="f", ndim=1)
     for name, columns in (("conditions", CONDITION_COLUMNS), ("forces", FORCES), ("derived", DERIVED_COLUMNS)):
         _check_array(path, name, arrays[name], kind="f", ndim=2, width=len(columns))
-    for name in ("positions", "responses"):
+    for name in ("positions", "responses") + (("tires",) if "tires" in arrays else ()):
         _check_array(path, name, arrays[name], kind="U", ndim=1)
     positions, responses = arrays["positions"], arrays["responses"]
     # A NaN sample would silently turn into undefined features downstream; the
@@ -425,6 +440,7 @@ def load_dataset(path: str | os.PathLike) -> Signals:
             positions=tuple(str(p) for p in positions),
             responses=tuple(str(r) for r in responses),
             meta=meta,
+            tires=arrays.get("tires"),
         )
     except DataError as exc:
         raise DataError(f"{path}: {exc}") from None

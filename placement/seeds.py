@@ -19,8 +19,9 @@ __all__ = ["STREAMS", "study_seeds", "worker_seed"]
 #: the tolerances drawn for the tires of the same line (``placement.robustness``);
 #: ``sampler``: the outer loop's sampler (a one-process run, and worker 0 of a
 #: parallel one); ``workers``: the parent of the samplers of workers 1, 2, … (one
-#: child each).
-STREAMS: tuple[str, ...] = ("design", "evaluation", "validation", "tire_variants", "sampler", "workers")
+#: child each); ``tire_line``: the tires of the line and their disturbances, one per
+#: condition (``placement.tire.simulate_line``).
+STREAMS: tuple[str, ...] = ("design", "evaluation", "validation", "tire_variants", "sampler", "workers", "tire_line")
 
 
 def study_seeds(seed: int) -> dict[str, int]:

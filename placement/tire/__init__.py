@@ -6,12 +6,24 @@ the 9 responses at the 7 liner positions over one revolution and the true forces
 Modules: :mod:`.geometry` (frames, positions, condition checks), :mod:`.contact`
 (patch and brush-model forces), :mod:`.belt` (ring, string and the inextensible
 flattened belt), :mod:`.responses` (kinematics to responses), :mod:`.model`
-(:class:`TireModel`).
+(:class:`TireModel`), :mod:`.variants` (tolerances and whole-tire variants),
+:mod:`.line` (the tire line and the disturbances: :func:`simulate_line`).
 """
 
 from __future__ import annotations
 
 from .geometry import CONDITION_LIMITS, POSITION_GEOMETRY, as_conditions
-from .model import TireModel
+from .line import Disturbances, TireLine, line_draws, simulate_line
+from .model import PER_CONDITION_KEYS, TireModel
 
-__all__ = ["TireModel", "as_conditions", "CONDITION_LIMITS", "POSITION_GEOMETRY"]
+__all__ = [
+    "TireModel",
+    "as_conditions",
+    "CONDITION_LIMITS",
+    "POSITION_GEOMETRY",
+    "PER_CONDITION_KEYS",
+    "TireLine",
+    "Disturbances",
+    "simulate_line",
+    "line_draws",
+]
