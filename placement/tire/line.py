@@ -456,7 +456,7 @@ def pitch_sequence(count: int = 64, n_lengths: int = 3, sequence: str | None = N
 
 def _pulse(x: np.ndarray) -> np.ndarray:
     """Zero-mean impact burst of unit peak: the first derivative of a Gaussian, x in σ."""
-    return -x * np.exp(0.5 * (1.0 - x * x))
+    return -x * np.exp(np.float32(0.5) * (np.float32(1.0) - x * x)) if x.dtype == np.float32 else -x * np.exp(0.5 * (1.0 - x * x))
 
 
 def pitch_train(
@@ -504,20 +504,32 @@ def pitch_train(
     n_grid = len(angle)
     h = 2.0 * np.pi / n_grid
     tau0 = float(angle[0])
-    rel = np.angle(np.exp(1j * (boundaries[None, :] - phase[:, None])))  # (n, P) in (−π, π]
+    two_pi = 2.0 * np.pi
+    rel = np.mod(boundaries[None, :] - phase[:, None] + np.pi, two_pi) - np.pi  # (n, P) in [−π, π)
     weight = transmission + (1.0 - transmission) * np.exp(-0.5 * (liner_radius_m * rel / pitch_length_m) ** 2)
-    weight = weight * amplitude[:, None]
+    weight *= amplitude[:, None]
     events = np.concatenate([-theta_edge[:, None] - rel, theta_edge[:, None] - rel], axis=1)  # (n, 2P)
-    events = np.angle(np.exp(1j * events))
     signs = np.concatenate([weight, -weight], axis=1)
-    m = int(math.ceil(4.0 * width_rad / h)) + 1
+    # Nearest sample of each event (wrapped onto the grid) and its offset from it, in σ.
+    pos = np.mod(events - tau0, two_pi) / h
+    centre = np.minimum(np.rint(pos).astype(np.int64), n_grid - 1)
+    # Single precision for the taps (a 1e-7 relative error on a burst of tens of m/s²);
+    # the pulse is cut at 3.5 σ, where it is 1 % of its peak.
+    frac = ((centre - pos) * (h / width_rad)).astype(np.float32)
+    m = int(math.ceil(3.5 * width_rad / h))
     offsets = np.arange(-m, m + 1)
-    centre = np.rint((events - tau0) / h).astype(np.int64)
-    taps = centre[:, :, None] + offsets[None, None, :]
-    x = (tau0 + taps * h - events[:, :, None]) / width_rad
-    values = signs[:, :, None] * _pulse(x)
-    flat = (np.arange(n)[:, None, None] * n_grid + np.mod(taps, n_grid)).ravel()
-    return np.bincount(flat, weights=values.ravel(), minlength=n * n_grid).reshape(n, n_grid)
+    x = frac[:, :, None] + (offsets * (h / width_rad)).astype(np.float32)
+    values = _pulse(x)
+    values *= signs[:, :, None].astype(np.float32)
+    # Accumulate on a grid padded by m samples each side (no modulo per tap), then wrap.
+    width = n_grid + 2 * m
+    flat = (np.arange(n)[:, None] * width + centre + m)[:, :, None] + offsets
+    ext = np.bincount(flat.ravel(), weights=values.ravel(), minlength=n * width).reshape(n, width)
+    out = ext[:, m : n_grid + m].copy()
+    if m:
+        out[:, :m] += ext[:, n_grid + m :]
+        out[:, n_grid - m :] += ext[:, :m]
+    return out
 
 
 def road_profile(
@@ -596,8 +608,20 @@ def revolution_factor(amplitude: np.ndarray, shift_rad: np.ndarray, n_grid: int)
         ``mean_r (1 + ε_r) exp(−i k δ_r)``: multiplying a curve's ``rfft`` by it and
         transforming back gives exactly the mean of the passages (linearity).
     """
-    k = np.arange(n_grid // 2 + 1, dtype=float)
-    return np.mean((1.0 + amplitude)[:, :, None] * np.exp(-1j * k[None, None, :] * shift_rad[:, :, None]), axis=1)
+    # exp(−ikδ) = z^k, z = exp(−iδ): a cumulative product along k instead of n·r·K
+    # complex exponentials (rounding grows like k·1e-16, far below float32).
+    powers = _shift_factor(shift_rad, n_grid)
+    powers *= (1.0 + np.asarray(amplitude, dtype=float))[:, :, None]
+    return powers.mean(axis=1)
+
+
+def _shift_factor(shift_rad: np.ndarray, n_grid: int) -> np.ndarray:
+    """``exp(−i k δ)`` for k = 0 … N/2, shape (*shift.shape, N/2 + 1)."""
+    z = np.exp(-1j * np.asarray(shift_rad, dtype=float))[..., None]
+    powers = np.empty((*z.shape[:-1], n_grid // 2 + 1), dtype=complex)
+    powers[..., 0] = 1.0
+    powers[..., 1:] = z
+    return np.cumprod(powers, axis=-1, out=powers)
 
 
 def rotation_matrices(angles_rad: np.ndarray) -> np.ndarray:
@@ -618,8 +642,8 @@ def rotation_matrices(angles_rad: np.ndarray) -> np.ndarray:
 
 def _taper(arc: np.ndarray, half: np.ndarray, width: float) -> np.ndarray:
     """1 inside ``|arc| < half − width/2``, 0 beyond ``half + width/2``, a raised cosine between."""
-    x = (np.abs(arc) - (half[:, None] - 0.5 * width)) / max(width, 1e-12)
-    return np.where(x <= 0, 1.0, np.where(x >= 1, 0.0, 0.5 * (1.0 + np.cos(np.pi * np.clip(x, 0.0, 1.0)))))
+    x = np.clip((np.abs(arc) - (half[:, None] - 0.5 * width)) / max(width, 1e-12), 0.0, 1.0)
+    return 0.5 * (1.0 + np.cos(np.pi * x))
 
 
 # ============================================================== the data source
@@ -632,7 +656,7 @@ def simulate_line(
     n_samples: int = 512,
     model: TireModel | None = None,
     dtype: type | np.dtype = np.float32,
-    block: int = 64,
+    block: int = 128,
 ) -> Signals:
     """Inner-liner signals of each condition on its own tire of the line, with the disturbances.
 
@@ -796,10 +820,17 @@ def _disturb(
 
     iA1, iA2, iU1, iLE1, iLE2, iLE3 = (_RESPONSE_INDEX[r] for r in ("A1", "A2", "U1", "LE1", "LE2", "LE3"))
     work = values.dtype
-    blend = _BLEND[None, :, None]
+    belt = slice(int(np.flatnonzero(_ON_BELT)[0]), int(np.flatnonzero(_ON_BELT)[-1]) + 1)  # the shoulders and the crown
+    assert _ON_BELT[belt].all()
+    blend = _BLEND.astype(work)[None, :, None]
+    z_belt = (_Z[belt] / liner**2).astype(work)[None, :, None]
+    spectral = dist.scatter or dist.mounting
+    fft_block = 8  # conditions per transform: the bank of 8 stays in the L2 cache (measured 20 % faster than 64)
     for lo_ in range(0, n, block):
         b = slice(lo_, min(lo_ + block, n))
         v = values[b]
+        # 1. The tire's own mean passage: tread impacts and the road under the patch.
+        a1 = None
         if dist.pitch:
             train = pitch_train(
                 angle,
@@ -812,17 +843,8 @@ def _disturb(
                 transmission=dist.pitch_transmission,
                 width_rad=dist.pitch_width * 2.0 * np.pi / dist.pitch_count,
             )
-            v[:, :, iA1] += (blend * train[:, None, :]).astype(work)
-            v[:, :, iA2] += (dist.pitch_a2_ratio * blend * train[:, None, :]).astype(work)
-        if dist.scatter or dist.mounting:
-            factor = np.ones((v.shape[0], n_pos, len(k)), dtype=complex)
-            if dist.scatter:
-                factor *= revolution_factor(eps[b], jitter[b], n_grid)[:, None, :]
-            if dist.mounting:
-                factor *= np.exp(-1j * k[None, None, :] * shift[b][:, :, None])
-            spectrum = sfft.rfft(v, axis=-1)
-            spectrum *= factor[:, :, None, :].astype(spectrum.dtype)
-            v[...] = sfft.irfft(spectrum, n=n_grid, axis=-1)
+            v[:, :, iA2] += (dist.pitch_a2_ratio * blend) * train.astype(work)[:, None, :]
+            a1 = train
         if dist.road:
             # The belt inside the patch follows the enveloped road relative to its mean
             # over the patch (the hub follows the mean); docs/physics.md §2.2.
@@ -830,21 +852,48 @@ def _disturb(
             g = road[b]
             mean = (w * g).sum(axis=1, keepdims=True) / np.maximum(w.sum(axis=1, keepdims=True), 1e-12)
             u = w * (g - mean)
-            d2u = sfft.irfft(-(k**2) * sfft.rfft(u, axis=-1), n=n_grid, axis=-1)  # ∂²u/∂τ²
-            v[:, :, iU1] += (blend * u[:, None, :]).astype(work)
-            v[:, :, iA1] += (blend * (spin[b, None, None] ** 2) * d2u[:, None, :]).astype(work)
-            le2 = (np.where(_ON_BELT, _Z, 0.0)[None, :, None] / liner**2) * d2u[:, None, :]
-            v[:, :, iLE2] += le2.astype(work)
-            v[:, :, iLE1] -= le2.astype(work)
-        if dist.mounting:
-            rot = rotation_matrices(angles[b])  # (b, 7, 3, 3)
-            for s in (slice(0, 3), slice(6, 9)):
-                v[:, :, s] = np.einsum("bpij,bpjt->bpit", rot.astype(work), v[:, :, s])
-            c2 = (np.cos(angles[b][..., 0]) ** 2)[:, :, None].astype(work)
-            le2, le3 = v[:, :, iLE2].copy(), v[:, :, iLE3].copy()
-            v[:, :, iLE2] = c2 * le2 + (1 - c2) * le3
-            v[:, :, iLE3] = (1 - c2) * le2 + c2 * le3
-        if dist.gain or dist.offset or dist.thermal:
-            v *= (1.0 + gain[b])[..., None].astype(work)
-            v += offset[b][..., None].astype(work)
+            d2u = sfft.irfft(-(k**2) * sfft.rfft(u, axis=-1), n=n_grid, axis=-1)  # ∂²u/∂τ², m/rad²
+            v[:, :, iU1] += blend * u.astype(work)[:, None, :]
+            a1 = spin[b, None] ** 2 * d2u + (0.0 if a1 is None else a1)
+            le2 = z_belt * d2u.astype(work)[:, None, :]
+            v[:, belt, iLE2] += le2
+            v[:, belt, iLE1] -= le2
+        if a1 is not None:
+            v[:, :, iA1] += blend * a1.astype(work)[:, None, :]
+        # 2. The module's orientation and the channels' gains (both act per position and
+        # sample, so they commute with the per-position shifts below).
+        if dist.mounting or dist.gain:
+            g1 = (1.0 + gain[b]).astype(work)
+            if dist.mounting:
+                rot = rotation_matrices(angles[b])
+                c2 = (np.cos(angles[b][..., 0]) ** 2).astype(work)[:, :, None]
+                for s in (slice(0, 3), slice(6, 9)):
+                    v[:, :, s] = (rot * (1.0 + gain[b][:, :, s, None])).astype(work) @ v[:, :, s]
+                le2, le3 = v[:, :, iLE2].copy(), v[:, :, iLE3]
+                v[:, :, iLE2] *= c2 * g1[:, :, iLE2, None]
+                v[:, :, iLE2] += ((1 - c2) * g1[:, :, iLE2, None]) * le3
+                le3 *= c2 * g1[:, :, iLE3, None]
+                le3 += ((1 - c2) * g1[:, :, iLE3, None]) * le2
+                v[:, :, iLE1] *= g1[:, :, iLE1, None]
+            else:
+                v *= g1[..., None]
+        # 3. Mean over revolutions of scaled, jittered passages, the mounting position, and
+        # the offsets (on the mean, k = 0): one spectral pass.
+        if spectral:
+            factor = np.ones((v.shape[0], n_pos, len(k)), dtype=complex)
+            if dist.scatter:
+                factor *= revolution_factor(eps[b], jitter[b], n_grid)[:, None, :]
+            if dist.mounting:
+                factor *= _shift_factor(shift[b], n_grid)
+            factor = factor.astype(np.complex64 if work == np.float32 else complex)[:, :, None, :]
+            dc = (n_grid * offset[b]).astype(work) if dist.offset or dist.thermal else None
+            for f0 in range(0, v.shape[0], fft_block):
+                f = slice(f0, f0 + fft_block)
+                spectrum = sfft.rfft(v[f], axis=-1)
+                spectrum *= factor[f]
+                if dc is not None:
+                    spectrum[..., 0] += dc[f]
+                v[f] = sfft.irfft(spectrum, n=n_grid, axis=-1, overwrite_x=True)
+        elif dist.offset or dist.thermal:
+            v += offset[b].astype(work)[..., None]
     return gd, phase
