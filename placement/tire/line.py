@@ -292,11 +292,13 @@ class Disturbances:
         Relative pitch lengths (0.8, 1.0, 1.2).
     pitch_sequence : str, optional
         The sequence as indices into ``pitch_lengths`` (e.g. ``"0112210..."``, length
-        ``pitch_count``); default a fixed run-length sequence (:func:`pitch_sequence`).
+        ``pitch_count``); default the balanced run pattern of :func:`pitch_sequence`.
     pitch_impact_mps2 : float
         Peak crown A1 of one block impact at the edge, at 70 km/h, m/s² (40; ∝ V²).
     pitch_a2_ratio : float
         A2 impact relative to A1 (0.6).
+    pitch_exit_ratio : float
+        Exit (snap-out) burst relative to the entry impact (0.5).
     pitch_transmission : float
         Share of the impact felt far from the edge (0.15).
     pitch_width : float
@@ -344,6 +346,7 @@ class Disturbances:
     pitch_sequence: str | None = None
     pitch_impact_mps2: float = 40.0
     pitch_a2_ratio: float = 0.6
+    pitch_exit_ratio: float = 0.5
     pitch_transmission: float = 0.15
     pitch_width: float = 0.25
     road: bool = True
@@ -389,6 +392,7 @@ class Disturbances:
         for name in (
             "pitch_impact_mps2",
             "pitch_a2_ratio",
+            "pitch_exit_ratio",
             "road_envelope_m",
             "road_taper_m",
             "scatter_amplitude",
@@ -437,21 +441,18 @@ class Disturbances:
 def pitch_sequence(count: int = 64, n_lengths: int = 3, sequence: str | None = None) -> np.ndarray:
     """Indices of the pitch lengths around the tread, shape (count,).
 
-    Default: a fixed run-length sequence (runs of 1–4 equal pitches, the lengths
-    cycling S M L M S …), the kind pitch sequencing uses to spread the tonal
-    energy (docs/physics.md §2.1).  It is a property of the line's tread design,
-    the same for every tire, so it comes from a fixed internal seed, not the study's.
+    Default: the run pattern S S M M L L M M repeated around the tread (lengths
+    cycling short, medium, long, medium), a balanced sequence: the position error
+    of the boundaries against equal pitches stays within ±0.2 pitch, so the block
+    impacts keep a line at the pitch order with sidebands ± count/8 orders (pitch
+    sequencing spreads the tonal energy into such sidebands; docs/physics.md §2.1).
+    It is a property of the line's tread design, the same for every tire.
     """
     if sequence is not None:
         return np.array([int(c) for c in sequence], dtype=int)
-    runs = np.random.default_rng(1969).integers(1, 5, count)
-    order = [0, 1, 2, 1] if n_lengths >= 3 else list(range(n_lengths))
-    out: list[int] = []
-    i = 0
-    while len(out) < count:
-        out.extend([order[i % len(order)] % n_lengths] * int(runs[i]))
-        i += 1
-    return np.array(out[:count], dtype=int)
+    pattern = [0, 0, 1, 1, 2, 2, 1, 1] if n_lengths >= 3 else [0, 0, 1, 1][: 2 * n_lengths]
+    pattern = [p % n_lengths for p in pattern]
+    return np.array([pattern[i % len(pattern)] for i in range(int(count))], dtype=int)
 
 
 def _pulse(x: np.ndarray) -> np.ndarray:
@@ -470,6 +471,7 @@ def pitch_train(
     liner_radius_m: float,
     transmission: float,
     width_rad: float,
+    exit_ratio: float = 0.5,
 ) -> np.ndarray:
     """Block impacts seen by a liner point over one revolution, shape (n, N), in units of ``amplitude``.
 
@@ -491,13 +493,15 @@ def pitch_train(
         Felt share far from the edge.
     width_rad : float
         Pulse σ, rad.
+    exit_ratio : float
+        Exit (snap-out) burst relative to the entry impact, opposite in sign.
 
     Notes
     -----
     Boundary ``j`` reaches the entry when the sensor is at ``τ = −θ − Δφ_j`` and the
     exit at ``τ = θ − Δφ_j`` (``Δφ_j`` its material angle ahead of the sensor); the
     sensor is then ``Δφ_j`` of arc from the impacting edge.  Entry pulses count +,
-    exit pulses − (the block strikes, then snaps free).  Pulses are laid on the few
+    exit pulses −``exit_ratio`` (the block strikes, then snaps free, more softly).  Pulses are laid on the few
     samples around each event and summed with one ``bincount``.
     """
     n = len(theta_edge)
@@ -509,7 +513,7 @@ def pitch_train(
     weight = transmission + (1.0 - transmission) * np.exp(-0.5 * (liner_radius_m * rel / pitch_length_m) ** 2)
     weight *= amplitude[:, None]
     events = np.concatenate([-theta_edge[:, None] - rel, theta_edge[:, None] - rel], axis=1)  # (n, 2P)
-    signs = np.concatenate([weight, -weight], axis=1)
+    signs = np.concatenate([weight, -exit_ratio * weight], axis=1)
     # Nearest sample of each event (wrapped onto the grid) and its offset from it, in σ.
     pos = np.mod(events - tau0, two_pi) / h
     centre = np.minimum(np.rint(pos).astype(np.int64), n_grid - 1)
@@ -825,6 +829,10 @@ def _disturb(
     blend = _BLEND.astype(work)[None, :, None]
     z_belt = (_Z[belt] / liner**2).astype(work)[None, :, None]
     spectral = dist.scatter or dist.mounting
+    d2 = -(k**2)
+    if n_grid % 2 == 0:
+        d2[-1] = 0.0  # the Nyquist bin of a second derivative is undefined on a real grid
+    smooth = np.exp(-0.5 * (k * model.smoothing_m / liner) ** 2)
     fft_block = 8  # conditions per transform: the bank of 8 stays in the L2 cache (measured 20 % faster than 64)
     for lo_ in range(0, n, block):
         b = slice(lo_, min(lo_ + block, n))
@@ -842,6 +850,7 @@ def _disturb(
                 liner_radius_m=liner,
                 transmission=dist.pitch_transmission,
                 width_rad=dist.pitch_width * 2.0 * np.pi / dist.pitch_count,
+                exit_ratio=dist.pitch_exit_ratio,
             )
             v[:, :, iA2] += (dist.pitch_a2_ratio * blend) * train.astype(work)[:, None, :]
             a1 = train
@@ -851,8 +860,11 @@ def _disturb(
             w = _taper(liner * angle[None, :], liner * theta_c[b], dist.road_taper_m)
             g = road[b]
             mean = (w * g).sum(axis=1, keepdims=True) / np.maximum(w.sum(axis=1, keepdims=True), 1e-12)
-            u = w * (g - mean)
-            d2u = sfft.irfft(-(k**2) * sfft.rfft(u, axis=-1), n=n_grid, axis=-1)  # ∂²u/∂τ², m/rad²
+            # Smoothed with the model's own kernel (tread block and sensor footprint) before
+            # differentiating, as the model does, so that the curvature stays finite.
+            spec = smooth * sfft.rfft(w * (g - mean), axis=-1)
+            u = sfft.irfft(spec, n=n_grid, axis=-1)
+            d2u = sfft.irfft(d2 * spec, n=n_grid, axis=-1)  # ∂²u/∂τ², m/rad²
             v[:, :, iU1] += blend * u.astype(work)[:, None, :]
             a1 = spin[b, None] ** 2 * d2u + (0.0 if a1 is None else a1)
             le2 = z_belt * d2u.astype(work)[:, None, :]
