@@ -9,6 +9,11 @@ Prints conditions per second for the full 7 × 9 bank at 512 samples (best of
   bank (n × 63 × 512), i.e. the cost of touching the output once spectrally;
 
 plus ``TireModel(threads=2)`` (two chunks at a time; numpy releases the GIL),
+the tire line (``simulate_line`` with its defaults: each condition on its own
+tire, every disturbance on, the mean of 8 revolutions; and ``simulate_tires``,
+the per-condition tires without disturbances), each timed against
+``simulate`` in alternation in the same process (best CPU time of
+``--repeats`` pairs, ratio = conditions/s of the row over those of simulate),
 and the peak traced memory (``tracemalloc``; numpy reports its buffers to it)
 and peak RSS for ``--n-memory`` conditions, against the size of the returned
 float32 array.
@@ -41,7 +46,7 @@ from typing import Callable
 import numpy as np
 
 from placement.names import POSITIONS, RESPONSES
-from placement.tire import TireModel
+from placement.tire import Disturbances, TireLine, TireModel, simulate_line
 
 
 def conditions(n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
@@ -126,6 +131,27 @@ def main(argv: list[str] | None = None) -> int:
     for name, t in rows:
         print(f"{name:<40}{t:>10.3f}{args.n / t:>15.0f}{t / t_sim:>20.3f}")
     print(f"simulate / rfft-of-output = {t_sim / t_fft:.2f}  (target 2,000 conditions/s on an idle 2-core machine)")
+
+    # The tire line against simulate, in alternation (the machine is shared: ratios, not times).
+    line_best = interleaved_cpu(
+        {
+            "simulate": lambda: model.simulate(cond, n_samples=args.n_samples),
+            "simulate_line": lambda: simulate_line(cond, rng=np.random.default_rng(args.seed), n_samples=args.n_samples, model=model),
+            "simulate_tires": lambda: simulate_line(
+                cond, TireLine(), Disturbances.off(), rng=np.random.default_rng(args.seed), n_samples=args.n_samples, model=model
+            ),
+        },
+        args.repeats,
+    )
+    print(f"\ntire line vs simulate (best CPU time of {args.repeats} alternations, {args.n} conditions)")
+    print(f"{'what':<40}{'cpu s':>10}{'conditions/s':>15}{'ratio to simulate':>20}")
+    for name, label in (
+        ("simulate", "simulate (one nominal tire)"),
+        ("simulate_tires", "line tires, no disturbances"),
+        ("simulate_line", "simulate_line (defaults)"),
+    ):
+        t = line_best[name]
+        print(f"{label:<40}{t:>10.3f}{args.n / t:>15.0f}{line_best['simulate'] / t:>20.3f}")
     with open("/proc/loadavg") if os.path.exists("/proc/loadavg") else contextlib.nullcontext(None) as f:
         if f is not None:
             print(f"load average (1, 5, 15 min): {' '.join(f.read().split()[:3])}  (the machine is shared: compare ratios)")

@@ -612,20 +612,22 @@ def revolution_factor(amplitude: np.ndarray, shift_rad: np.ndarray, n_grid: int)
         ``mean_r (1 + ε_r) exp(−i k δ_r)``: multiplying a curve's ``rfft`` by it and
         transforming back gives exactly the mean of the passages (linearity).
     """
-    # exp(−ikδ) = z^k, z = exp(−iδ): a cumulative product along k instead of n·r·K
-    # complex exponentials (rounding grows like k·1e-16, far below float32).
-    powers = _shift_factor(shift_rad, n_grid)
-    powers *= (1.0 + np.asarray(amplitude, dtype=float))[:, :, None]
-    return powers.mean(axis=1)
+    return _shift_factor(shift_rad, n_grid, 1.0 + np.asarray(amplitude, dtype=float))
 
 
-def _shift_factor(shift_rad: np.ndarray, n_grid: int) -> np.ndarray:
-    """``exp(−i k δ)`` for k = 0 … N/2, shape (*shift.shape, N/2 + 1)."""
-    z = np.exp(-1j * np.asarray(shift_rad, dtype=float))[..., None]
-    powers = np.empty((*z.shape[:-1], n_grid // 2 + 1), dtype=complex)
-    powers[..., 0] = 1.0
-    powers[..., 1:] = z
-    return np.cumprod(powers, axis=-1, out=powers)
+def _shift_factor(shift_rad: np.ndarray, n_grid: int, weight: np.ndarray | None = None, dtype: type = np.float64) -> np.ndarray:
+    """``mean_r w_r exp(−i k δ_r)`` over the last axis of ``shift_rad`` (k = 0 … N/2), shape (*shift.shape[:-1], N/2 + 1).
+
+    Computed as cosines and sines in ``dtype`` (single precision keeps the phase to
+    1e-7 rad, far below the shifts of interest, at a fraction of the cost of
+    complex exponentials).
+    """
+    k = np.arange(n_grid // 2 + 1, dtype=dtype)
+    phase = np.asarray(shift_rad, dtype=dtype)[..., None] * k
+    w = np.ones(np.shape(shift_rad), dtype=dtype) if weight is None else np.asarray(weight, dtype=dtype)
+    re = np.einsum("...r,...rk->...k", w, np.cos(phase)) / w.shape[-1]
+    im = np.einsum("...r,...rk->...k", w, np.sin(phase)) / w.shape[-1]
+    return re - 1j * im
 
 
 def rotation_matrices(angles_rad: np.ndarray) -> np.ndarray:
@@ -833,12 +835,12 @@ def _disturb(
     if n_grid % 2 == 0:
         d2[-1] = 0.0  # the Nyquist bin of a second derivative is undefined on a real grid
     smooth = np.exp(-0.5 * (k * model.smoothing_m / liner) ** 2)
-    fft_block = 8  # conditions per transform: the bank of 8 stays in the L2 cache (measured 20 % faster than 64)
+    fft_block = 16  # conditions per transform and mixing: about the L2 cache (64 measured ≈ 20 % slower)
     for lo_ in range(0, n, block):
         b = slice(lo_, min(lo_ + block, n))
         v = values[b]
         # 1. The tire's own mean passage: tread impacts and the road under the patch.
-        a1 = None
+        a1 = a2 = u1 = curv = None  # (b, N) fields added per position in the sub-block loop
         if dist.pitch:
             train = pitch_train(
                 angle,
@@ -852,7 +854,7 @@ def _disturb(
                 width_rad=dist.pitch_width * 2.0 * np.pi / dist.pitch_count,
                 exit_ratio=dist.pitch_exit_ratio,
             )
-            v[:, :, iA2] += (dist.pitch_a2_ratio * blend) * train.astype(work)[:, None, :]
+            a2 = (dist.pitch_a2_ratio * train).astype(work)
             a1 = train
         if dist.road:
             # The belt inside the patch follows the enveloped road relative to its mean
@@ -865,47 +867,64 @@ def _disturb(
             spec = smooth * sfft.rfft(w * (g - mean), axis=-1)
             u = sfft.irfft(spec, n=n_grid, axis=-1)
             d2u = sfft.irfft(d2 * spec, n=n_grid, axis=-1)  # ∂²u/∂τ², m/rad²
-            v[:, :, iU1] += blend * u.astype(work)[:, None, :]
+            u1 = u.astype(work)
             a1 = spin[b, None] ** 2 * d2u + (0.0 if a1 is None else a1)
-            le2 = z_belt * d2u.astype(work)[:, None, :]
-            v[:, belt, iLE2] += le2
-            v[:, belt, iLE1] -= le2
+            curv = d2u.astype(work)
         if a1 is not None:
-            v[:, :, iA1] += blend * a1.astype(work)[:, None, :]
-        # 2. The module's orientation and the channels' gains (both act per position and
-        # sample, so they commute with the per-position shifts below).
+            a1 = a1.astype(work)
+        # 2. The module's orientation and the channels' gains as one 9 × 9 mixing of the
+        # responses per position (block diagonal: A, LE, U), then 3. the mean over
+        # revolutions of scaled, jittered passages, the mounting position and the
+        # offsets (on the mean, k = 0) in one spectral pass; both act on sub-blocks of
+        # ``fft_block`` conditions that stay in the cache.  The mixing acts per position
+        # and sample, so it commutes with the per-position shifts.
+        mix = None
         if dist.mounting or dist.gain:
-            g1 = (1.0 + gain[b]).astype(work)
+            mix = np.zeros((v.shape[0], n_pos, 9, 9))
+            g1 = 1.0 + gain[b]
             if dist.mounting:
                 rot = rotation_matrices(angles[b])
-                c2 = (np.cos(angles[b][..., 0]) ** 2).astype(work)[:, :, None]
-                for s in (slice(0, 3), slice(6, 9)):
-                    v[:, :, s] = (rot * (1.0 + gain[b][:, :, s, None])).astype(work) @ v[:, :, s]
-                le2, le3 = v[:, :, iLE2].copy(), v[:, :, iLE3]
-                v[:, :, iLE2] *= c2 * g1[:, :, iLE2, None]
-                v[:, :, iLE2] += ((1 - c2) * g1[:, :, iLE2, None]) * le3
-                le3 *= c2 * g1[:, :, iLE3, None]
-                le3 += ((1 - c2) * g1[:, :, iLE3, None]) * le2
-                v[:, :, iLE1] *= g1[:, :, iLE1, None]
+                mix[:, :, 0:3, 0:3] = rot
+                mix[:, :, 6:9, 6:9] = rot
+                c2 = np.cos(angles[b][..., 0]) ** 2  # a gauge turned by α about the liner normal
+                mix[:, :, iLE1, iLE1] = 1.0
+                mix[:, :, iLE2, iLE2] = mix[:, :, iLE3, iLE3] = c2
+                mix[:, :, iLE2, iLE3] = mix[:, :, iLE3, iLE2] = 1.0 - c2
             else:
-                v *= g1[..., None]
-        # 3. Mean over revolutions of scaled, jittered passages, the mounting position, and
-        # the offsets (on the mean, k = 0): one spectral pass.
+                mix[:, :, np.arange(9), np.arange(9)] = 1.0
+            mix = (mix * g1[..., None]).astype(work)
+        factor = dc = None
         if spectral:
             factor = np.ones((v.shape[0], n_pos, len(k)), dtype=complex)
             if dist.scatter:
-                factor *= revolution_factor(eps[b], jitter[b], n_grid)[:, None, :]
+                factor *= _shift_factor(jitter[b], n_grid, 1.0 + eps[b], np.float32)[:, None, :]
             if dist.mounting:
-                factor *= _shift_factor(shift[b], n_grid)
+                factor *= _shift_factor(shift[b][..., None], n_grid, None, np.float32)
             factor = factor.astype(np.complex64 if work == np.float32 else complex)[:, :, None, :]
-            dc = (n_grid * offset[b]).astype(work) if dist.offset or dist.thermal else None
-            for f0 in range(0, v.shape[0], fft_block):
-                f = slice(f0, f0 + fft_block)
-                spectrum = sfft.rfft(v[f], axis=-1)
+        if dist.offset or dist.thermal:
+            dc = offset[b].astype(work)
+        for f0 in range(0, v.shape[0], fft_block):
+            f = slice(f0, f0 + fft_block)
+            x = v[f]
+            # 1. (continued) the tire's own fields, per position by its belt blend.
+            if a1 is not None:
+                x[:, :, iA1] += blend * a1[f, None, :]
+            if a2 is not None:
+                x[:, :, iA2] += blend * a2[f, None, :]
+            if u1 is not None:
+                x[:, :, iU1] += blend * u1[f, None, :]
+                le2 = z_belt * curv[f, None, :]
+                x[:, belt, iLE2] += le2
+                x[:, belt, iLE1] -= le2
+            if mix is not None:
+                x = mix[f] @ x
+            if factor is not None:
+                spectrum = sfft.rfft(x, axis=-1)
                 spectrum *= factor[f]
                 if dc is not None:
-                    spectrum[..., 0] += dc[f]
-                v[f] = sfft.irfft(spectrum, n=n_grid, axis=-1, overwrite_x=True)
-        elif dist.offset or dist.thermal:
-            v += offset[b].astype(work)[..., None]
+                    spectrum[..., 0] += n_grid * dc[f]
+                x = sfft.irfft(spectrum, n=n_grid, axis=-1, overwrite_x=True)
+            elif dc is not None:
+                x += dc[f][..., None]
+            v[f] = x
     return gd, phase
