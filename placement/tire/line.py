@@ -235,7 +235,7 @@ class TireLine:
         n = int(n)
         ids = rng.integers(0, 2**62, n)
         labels = np.array([f"tire-{int(v):016x}" for v in ids], dtype=str)
-        spread = {k: _draw(self.spread[k], n, rng) if k in self.spread else np.zeros(n) for k in sorted(PER_CONDITION_KEYS)}
+        spread = {k: _draw(self.spread.get(k, Tolerance()), n, rng) for k in sorted(PER_CONDITION_KEYS)}
         wear = self.wear[0] + (self.wear[1] - self.wear[0]) * rng.random(n)
         temp = self.temperature_C[0] + (self.temperature_C[1] - self.temperature_C[0]) * rng.random(n)
         leak = self.leak[0] + (self.leak[1] - self.leak[0]) * rng.random(n)
@@ -625,9 +625,8 @@ def _shift_factor(shift_rad: np.ndarray, n_grid: int, weight: np.ndarray | None 
     k = np.arange(n_grid // 2 + 1, dtype=dtype)
     phase = np.asarray(shift_rad, dtype=dtype)[..., None] * k
     w = np.ones(np.shape(shift_rad), dtype=dtype) if weight is None else np.asarray(weight, dtype=dtype)
-    re = np.einsum("...r,...rk->...k", w, np.cos(phase)) / w.shape[-1]
-    im = np.einsum("...r,...rk->...k", w, np.sin(phase)) / w.shape[-1]
-    return re - 1j * im
+    w = w[..., None, :] / w.shape[-1]  # (..., 1, r): the mean over r as a batched product
+    return (w @ np.cos(phase))[..., 0, :] - 1j * (w @ np.sin(phase))[..., 0, :]
 
 
 def rotation_matrices(angles_rad: np.ndarray) -> np.ndarray:
@@ -831,6 +830,7 @@ def _disturb(
     blend = _BLEND.astype(work)[None, :, None]
     z_belt = (_Z[belt] / liner**2).astype(work)[None, :, None]
     spectral = dist.scatter or dist.mounting
+    phase_dtype = np.float32 if work == np.float32 else np.float64
     d2 = -(k**2)
     if n_grid % 2 == 0:
         d2[-1] = 0.0  # the Nyquist bin of a second derivative is undefined on a real grid
@@ -897,9 +897,9 @@ def _disturb(
         if spectral:
             factor = np.ones((v.shape[0], n_pos, len(k)), dtype=complex)
             if dist.scatter:
-                factor *= _shift_factor(jitter[b], n_grid, 1.0 + eps[b], np.float32)[:, None, :]
+                factor *= _shift_factor(jitter[b], n_grid, 1.0 + eps[b], phase_dtype)[:, None, :]
             if dist.mounting:
-                factor *= _shift_factor(shift[b][..., None], n_grid, None, np.float32)
+                factor *= _shift_factor(shift[b][..., None], n_grid, None, phase_dtype)
             factor = factor.astype(np.complex64 if work == np.float32 else complex)[:, :, None, :]
         if dist.offset or dist.thermal:
             dc = offset[b].astype(work)
