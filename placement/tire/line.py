@@ -742,7 +742,10 @@ def simulate_line(
     table = draws.drop(columns="tire").assign(
         pressure_stated_MPa=stated, pressure_true_MPa=true, pressure_told_MPa=told, road_gd_n0_m3=gd, pitch_phase_rad=phase
     )
-    records = {str(t): {k: (None if not np.isfinite(v) else float(v)) for k, v in row.items()} for t, row in zip(draws["tire"], table.to_dict("records"))}
+    # JSON-friendly: plain floats, None where a part was off (NaN); built from lists, not per-scalar numpy calls.
+    columns = list(table.columns)
+    rows = table.to_numpy(dtype=float).tolist()
+    records = {str(t): {c: (v if math.isfinite(v) else None) for c, v in zip(columns, row)} for t, row in zip(draws["tire"].tolist(), rows)}
     meta = dict(sim.meta)
     meta["tire_line"] = {"line": line.to_dict(), "disturbances": dist.to_dict(), "draws": records}
     return dataclasses.replace(sim, values=values, conditions=told_cond, tires=draws["tire"].to_numpy(dtype=str), meta=meta)
