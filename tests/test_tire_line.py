@@ -308,7 +308,7 @@ def test_road_enters_u1_a1_and_strains_inside_the_patch_only():
         # outside the patch only the spectral derivative's ringing of the tapered field remains
         assert np.abs(d[inside]).max() > 0 and np.abs(d[outside]).max() <= 1e-3 * np.abs(d).max()
     du = np.abs(on.sel("crown", "U1")[0] - off.sel("crown", "U1")[0]).max()
-    assert 1e-6 < du < 1e-3  # µm to sub-mm under a 148 mm patch on a class A–B road
+    assert 1e-5 < du < 3e-3  # tenths of a mm (≈ 0.3 mm rms) under a 148 mm patch on a class A–B road
     np.testing.assert_allclose(
         on.sel("crown", "LE1")[0] - off.sel("crown", "LE1")[0], -(on.sel("crown", "LE2")[0] - off.sel("crown", "LE2")[0]), atol=1e-15
     )
