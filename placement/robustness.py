@@ -66,7 +66,7 @@ import pandas as pd
 from .errors import ConfigError
 from .names import NOMINAL_ROLLING_RADIUS_M
 from .sensors import Placement, SensorCatalog, SensorSet, default_catalog
-from .tire.variants import CONDITION_KEYS, DEFAULT_SPREAD, Tolerance, draw_variants, variant_model, variant_signals
+from .tire.variants import CONDITION_KEYS, DEFAULT_SPREAD, Tolerance, draw_variants, variant_model, variant_signals  # noqa: F401 - moved, re-exported
 
 __all__ = [
     "NO_ESTIMATE_MRE_PCT",

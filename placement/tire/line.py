@@ -34,6 +34,7 @@ import scipy.fft as sfft
 
 from ..data import Signals
 from ..errors import ConfigError
+from ..names import RESPONSES
 from .geometry import POSITION_GEOMETRY, as_conditions
 from .model import PER_CONDITION_KEYS, TireModel
 from .variants import DEFAULT_SPREAD, Tolerance
@@ -72,7 +73,7 @@ RUBBER_SHARE: dict[str, float] = {
     "radial_stiffness_N_per_m": 0.15,
 }
 
-_RESPONSE_INDEX = {r: i for i, r in enumerate(("A1", "A2", "A3", "LE1", "LE2", "LE3", "U1", "U2", "U3"))}
+_RESPONSE_INDEX = {r: i for i, r in enumerate(RESPONSES)}
 _BLEND = np.array([p.blend for p in POSITION_GEOMETRY])
 _Z = np.array([p.bending_offset_m for p in POSITION_GEOMETRY])
 _ON_BELT = _BLEND >= 1.0
@@ -735,7 +736,9 @@ def simulate_line(
     gd = np.full(n, np.nan)
     phase = np.full(n, np.nan)
     if dist.any and n:
-        gd, phase = _disturb(values, sim, draws, dist, model, (r_pitch, r_road, r_scatter, r_sensor), int(block))
+        gd, phase = _disturb(
+            values, sim, draws, dist, model, (r_pitch, r_road, r_scatter, r_sensor), int(block), line.reference_temperature_C
+        )
 
     told_cond = cond.copy()
     told_cond["pressure_MPa"] = told
@@ -777,6 +780,7 @@ def _disturb(
     model: TireModel,
     rngs: tuple[np.random.Generator, ...],
     block: int,
+    reference_C: float = REFERENCE_TEMPERATURE_C,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Apply the disturbances to ``values`` (n, 7, 9, N) in place; returns Gd(n0) and the pitch phase per condition."""
     r_pitch, r_road, r_scatter, r_sensor = rngs
@@ -815,7 +819,7 @@ def _disturb(
     if dist.mounting:
         shift = (2.0 * r_sensor.random((n, n_pos)) - 1.0) * (dist.mounting_position_m / liner)
         angles = np.radians((2.0 * r_sensor.random((n, n_pos, 3)) - 1.0) * dist.mounting_angle_deg)
-    types = np.array([0, 0, 0, 1, 1, 1, 2, 2, 2])  # accelerometer, strain gauge, displacement per response
+    types = np.array([{"A": 0, "LE": 1, "U": 2}[r.rstrip("123")] for r in RESPONSES])  # accelerometer, strain gauge, displacement
     gain = np.zeros((n, n_pos, 9))
     if dist.gain:
         gain = (2.0 * r_sensor.random((n, n_pos, 9)) - 1.0) * np.asarray(dist.gain_tolerance)[types]
@@ -823,13 +827,12 @@ def _disturb(
     if dist.offset:
         offset = (2.0 * r_sensor.random((n, n_pos, 9)) - 1.0) * np.asarray(dist.offset_tolerance)[types]
     if dist.thermal:
-        drift = np.array([0.0, 0.0, 0.0] + [dist.strain_thermal_per_K] * 3 + [dist.displacement_thermal_m_per_K] * 3)
-        offset = offset + (temp - REFERENCE_TEMPERATURE_C)[:, None, None] * drift[None, None, :]
+        drift = np.array([0.0, dist.strain_thermal_per_K, dist.displacement_thermal_m_per_K])[types]
+        offset = offset + (temp - reference_C)[:, None, None] * drift[None, None, :]
 
     iA1, iA2, iU1, iLE1, iLE2, iLE3 = (_RESPONSE_INDEX[r] for r in ("A1", "A2", "U1", "LE1", "LE2", "LE3"))
     work = values.dtype
     belt = slice(int(np.flatnonzero(_ON_BELT)[0]), int(np.flatnonzero(_ON_BELT)[-1]) + 1)  # the shoulders and the crown
-    assert _ON_BELT[belt].all()
     blend = _BLEND.astype(work)[None, :, None]
     z_belt = (_Z[belt] / liner**2).astype(work)[None, :, None]
     spectral = dist.scatter or dist.mounting
@@ -887,8 +890,8 @@ def _disturb(
             g1 = 1.0 + gain[b]
             if dist.mounting:
                 rot = rotation_matrices(angles[b])
-                mix[:, :, 0:3, 0:3] = rot
-                mix[:, :, 6:9, 6:9] = rot
+                for i in (iA1, iU1):  # the accelerometer's and the displacement sensor's three axes
+                    mix[:, :, i : i + 3, i : i + 3] = rot
                 c2 = np.cos(angles[b][..., 0]) ** 2  # a gauge turned by α about the liner normal
                 mix[:, :, iLE1, iLE1] = 1.0
                 mix[:, :, iLE2, iLE2] = mix[:, :, iLE3, iLE3] = c2
