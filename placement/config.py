@@ -60,6 +60,7 @@ from .sensitivity import LogNormal, Normal, Uniform, design, match_design_runs
 from .sensors import Placement, SensorCatalog, SensorSet, SensorType, default_catalog
 from .power import DEFAULT_BITS_PER_FEATURE, DEFAULT_HARVEST_UW, harvest_curve_problem, harvest_speed_kmh, placement_power_uW, radio_kbps
 from .tire import TireModel
+from .tire.variants import CONDITION_KEYS, DEFAULT_SPREAD, Tolerance, variant_model
 
 __all__ = [
     "StudyConfig",
@@ -594,7 +595,6 @@ ToleranceSpec = _tagged(
 
 
 def _default_spread() -> dict[str, Any]:
-    from .robustness import DEFAULT_SPREAD
 
     return {
         k: UniformTolerance(distribution="uniform", low=t.low, high=t.high)
@@ -618,7 +618,6 @@ class RobustnessConfig(_Model):
     @field_validator("spread")
     @classmethod
     def _known_parameters(cls, value: dict[str, Any]) -> dict[str, Any]:
-        from .robustness import CONDITION_KEYS
 
         names = [f.name for f in dataclasses.fields(TireModel) if f.type in ("float", float)] + list(CONDITION_KEYS)
         for k, spec in value.items():
@@ -630,7 +629,6 @@ class RobustnessConfig(_Model):
 
     def tolerances(self) -> dict[str, Any]:
         """``spread`` as :class:`placement.robustness.Tolerance` objects."""
-        from .robustness import Tolerance
 
         return {
             k: Tolerance("uniform", v.low, v.high) if isinstance(v, UniformTolerance) else Tolerance("normal", sd=v.sd)
@@ -1152,7 +1150,6 @@ def _check_robustness(config: StudyConfig) -> None:
     """Every variant the tolerances allow must be a tire the model accepts (checked at the extremes)."""
     if not config.robustness.variants or config.data.source != "model":
         return
-    from .robustness import variant_model
 
     tolerances = config.robustness.tolerances()
     for k, t in tolerances.items():
