@@ -87,6 +87,7 @@ def generate(n_conditions: int, n_samples: int, folder: Path, shape: str = "mode
     signals = folder / f"placement_bench_{tag}signals_{n_conditions}x{n_samples}.csv"
     conditions = folder / f"placement_bench_{tag}conditions_{n_conditions}x{n_samples}.csv"
     if not (signals.is_file() and conditions.is_file()):
+        folder.mkdir(parents=True, exist_ok=True)
         t0 = time.perf_counter()
         s = TireModel().simulate(extended_design(n_conditions, seed=1), n_samples=n_samples, dtype=np.float64)
         tmp_s, tmp_c = signals.with_suffix(".tmp"), conditions.with_suffix(".tmp")
