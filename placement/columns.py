@@ -23,6 +23,7 @@ __all__ = [
     "ROBUSTNESS_ATTRS",
     "SEARCH_VALUES",
     "ROBUSTNESS_COLUMNS",
+    "ENERGY_COLUMNS",
     "WARNING_CLASSES",
 ]
 
@@ -43,6 +44,11 @@ TRIAL_OWN_ATTRS: frozenset[str] = frozenset({ATTR_DUPLICATE, ATTR_ENQUEUED})
 VALIDATION_ATTRS: tuple[str, ...] = ("mre_pool_lo", "mre_pool_hi", "mre_pool_sd", "mre_validation", "mre_validation_lo", "mre_validation_hi")
 #: Robustness attributes copied likewise (placement.robustness).
 ROBUSTNESS_ATTRS: tuple[str, ...] = ("update_hz", "mre_one_lost", "mre_one_lost_pool")
+
+#: A set's power (µW), radio rates (kbit/s; ``radio_kbps`` the study's mode) and the
+#: lowest speed its harvester supplies it at (km/h): trial attributes and columns of
+#: every table, in this order (placement.power.energy_metrics).
+ENERGY_COLUMNS: tuple[str, ...] = ("power_uW", "harvest_speed_kmh", "radio_kbps", "radio_kbps_features", "radio_kbps_raw")
 
 #: Objective names of the study file whose value the search reads from another
 #: metric: the pool score, never the validated one (the search never sees the block).

@@ -247,7 +247,7 @@ def run_study(
     if report_only and fresh:
         raise ConfigError("--report-only: cannot be combined with --fresh (it would delete the study it reports)")
     spec = storage or resolve(config.search.storage, results_dir=config.results_dir(), workers=1 if report_only else options.workers)
-    space = search.SearchSpace.from_config(config.space)
+    space = search.SearchSpace.from_config(config.space, config.catalog())
     stored = None
     if report_only:
         # Before any work: a missing study is a one-line error that costs nothing.
@@ -291,6 +291,9 @@ def run_study(
         budget=config.search.budget,
         max_mre=config.search.max_mre,
         extras=robustness.SearchExtras.from_config(config),
+        max_power_uW=config.search.max_power_uW,
+        max_radio_kbps=config.search.max_radio_kbps,
+        max_harvest_speed_kmh=config.search.max_harvest_speed_kmh,
     )
     validation: dict[str, Any] | None = None
     if evaluator.validation.size:

@@ -73,6 +73,7 @@ __all__ = [
     "radio_kbps",
     "harvest_speed_kmh",
     "harvest_curve_problem",
+    "energy_metrics",
 ]
 
 #: Harvester output, µW, by speed, km/h: an order of magnitude for an in-tire
@@ -273,3 +274,55 @@ def harvest_speed_kmh(power_uW: float, harvest_uW: Mapping[float, float] = DEFAU
         if p1 >= power:  # p0 < power here (the earlier segment did not reach it), so p1 > p0
             return v0 + (power - p0) / (p1 - p0) * (v1 - v0)
     return math.inf
+
+
+def energy_metrics(
+    sensor_set: SensorSet,
+    catalog: SensorCatalog | None,
+    *,
+    speed_kmh: float,
+    mode: Literal["features", "raw"],
+    n_features: int,
+    update_hz: float,
+    bits_per_feature: int = DEFAULT_BITS_PER_FEATURE,
+    harvest_uW: Mapping[float, float] = DEFAULT_HARVEST_UW,
+) -> dict[str, float]:
+    """A set's power, radio rates in both modes and harvest speed, as the trials and reports name them.
+
+    Parameters
+    ----------
+    sensor_set : SensorSet
+        Placements at their own rate where they have one (``Placement.sample_rate_hz``).
+    catalog : SensorCatalog or None
+    speed_kmh : float
+        Speed of the radio rate (``search.update_speed_kmh``), km/h.
+    mode : {"features", "raw"}
+        The study's radio mode: which of the two rates is ``radio_kbps``.
+    n_features : int
+        Distinct characteristic values the estimator uses over all targets (sent once per estimate).
+    update_hz : float
+        Estimates per second, Hz (:func:`placement.robustness.update_hz`); NaN when
+        the estimator uses no placement, which makes the features rate NaN.
+    bits_per_feature : int
+    harvest_uW : mapping of float to float
+        The harvester curve, µW by km/h.
+
+    Returns
+    -------
+    dict
+        ``power_uW`` (µW), ``radio_kbps_features``, ``radio_kbps_raw`` and
+        ``radio_kbps`` (the mode's, kbit/s), ``harvest_speed_kmh`` (km/h; inf: never).
+    """
+    power = power_uW(sensor_set, catalog)
+    raw = radio_kbps(sensor_set, catalog, speed_kmh, mode="raw")
+    if math.isfinite(float(update_hz)):
+        feats = radio_kbps(sensor_set, catalog, speed_kmh, mode="features", n_features=n_features, update_hz=update_hz, bits_per_feature=bits_per_feature)
+    else:
+        feats = math.nan
+    return {
+        "power_uW": power,
+        "radio_kbps": feats if mode == "features" else raw,
+        "radio_kbps_features": feats,
+        "radio_kbps_raw": raw,
+        "harvest_speed_kmh": harvest_speed_kmh(power, harvest_uW),
+    }

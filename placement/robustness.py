@@ -67,6 +67,7 @@ from .columns import ROBUSTNESS_COLUMNS, SEARCH_VALUES
 from .errors import ConfigError
 from .fitting import available_cores, fork_map
 from .names import NOMINAL_ROLLING_RADIUS_M
+from .power import DEFAULT_HARVEST_UW, energy_metrics
 from .seeds import study_seeds
 from .sensors import Placement, SensorCatalog, SensorSet, default_catalog
 
@@ -401,13 +402,17 @@ class SearchExtras:
     min_update_hz : float, optional
         Constraint ``min_update_hz − update_hz ≤ 0`` (Hz).
     update_speed_kmh : float
-        Speed of ``update_hz``.
+        Speed of ``update_hz`` and of the radio rates.
+    energy : mapping, optional
+        ``radio_mode``, ``bits_per_feature`` and ``harvest_uW`` of the study's
+        ``energy:`` section: adds :func:`placement.power.energy_metrics` to every trial.
     """
 
     one_lost: bool = False
     max_mre_one_lost: float | None = None
     min_update_hz: float | None = None
     update_speed_kmh: float = 100.0
+    energy: Mapping[str, Any] | None = None
 
     @classmethod
     def from_config(cls, config: Any) -> "SearchExtras":
@@ -417,11 +422,14 @@ class SearchExtras:
             max_mre_one_lost=s.max_mre_one_lost,
             min_update_hz=s.min_update_hz,
             update_speed_kmh=s.update_speed_kmh,
+            energy={"radio_mode": config.energy.radio_mode, "bits_per_feature": config.energy.bits_per_feature, "harvest_uW": dict(config.energy.harvest_uW)},
         )
 
     def metrics(self, evaluator: Any, sensor_set: SensorSet, result: Any) -> dict[str, float]:
         """``update_hz`` always, the one-lost errors when needed (floats; the pool stand-in capped)."""
         out = {"update_hz": update_hz(sensor_set, result.features, speed_kmh=self.update_speed_kmh, catalog=evaluator.catalog)}
+        if self.energy is not None:
+            out.update(energy_of(sensor_set, result, out["update_hz"], catalog=evaluator.catalog, speed_kmh=self.update_speed_kmh, **self.energy))
         if self.one_lost:
             lost = one_lost(evaluator, sensor_set)
             out["mre_one_lost"] = lost["mre_one_lost"]
@@ -439,6 +447,31 @@ class SearchExtras:
             rate = float(metrics.get("update_hz", math.nan))
             out["min_update_hz"] = self.min_update_hz - (rate if math.isfinite(rate) else 0.0)
         return out
+
+
+def energy_of(
+    sensor_set: SensorSet,
+    result: Any,
+    rate_hz: float,
+    *,
+    catalog: SensorCatalog | None,
+    speed_kmh: float,
+    radio_mode: str = "features",
+    bits_per_feature: int = 32,
+    harvest_uW: Mapping[float, float] | None = None,
+) -> dict[str, float]:
+    """:func:`placement.power.energy_metrics` of an evaluated set: its distinct selected features, sent at ``rate_hz``."""
+    n_features = len({f for names in result.features.values() for f in names})
+    return energy_metrics(
+        sensor_set,
+        catalog,
+        speed_kmh=speed_kmh,
+        mode=radio_mode,  # type: ignore[arg-type]
+        n_features=n_features,
+        update_hz=rate_hz,
+        bits_per_feature=bits_per_feature,
+        harvest_uW=DEFAULT_HARVEST_UW if harvest_uW is None else harvest_uW,
+    )
 
 
 # ---------------------------------------------------------------------- reports

@@ -10,6 +10,11 @@ vectors are averaged, NaN-aware.  Every passage is cached on first use, or made
 ahead of the search by :meth:`MeasuredFeatures.extract_passages`; a
 :class:`MeasuredFeatures` that reads some rows only (``rows_read``) is the feature
 source of :meth:`placement.evaluate.Evaluator.with_signals`.
+
+A placement at a rate of its own (``Placement.sample_rate_hz``, other than the
+catalog's) is another measurement of the channel: its passages and blocks are
+keyed ``(position, response, k, rate)``; at the catalog rate the key stays
+``(position, response, k)``, so caches made before rates existed still match.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ from __future__ import annotations
 import warnings
 from collections import Counter
 from dataclasses import dataclass
-from typing import Iterable
+from typing import Any, Iterable
 
 import numpy as np
 import pandas as pd
@@ -131,9 +136,16 @@ class MeasuredFeatures:
             return sig.derived.assign(**{c: geometry[c].to_numpy() for c in geometry.columns})
         return geometry
 
-    def passage(self, position: str, response: str, k: int) -> _Block:
-        """Features of passage ``k`` of a channel (``k = -1``: the clean curve)."""
-        key = (position, response, k)
+    def _own_rate(self, response: str, rate: float | None) -> float | None:
+        """``rate`` as a cache key's rate: None at the catalog's (the key then has no rate)."""
+        if rate is None or float(rate) == float(self.catalog.type_of_response(response).sample_rate_hz):
+            return None
+        return float(rate)
+
+    def passage(self, position: str, response: str, k: int, rate: float | None = None) -> _Block:
+        """Features of passage ``k`` of a channel (``k = -1``: the clean curve) at ``rate`` Hz (None: the catalog's)."""
+        rate = self._own_rate(response, rate) if k >= 0 else None  # a clean curve has no sampling rate
+        key = (position, response, k) if rate is None else (position, response, k, rate)
         hit = self.passages.get(key)
         if hit is not None:
             return hit
@@ -145,6 +157,8 @@ class MeasuredFeatures:
             names, values = self._extract(clean, position, response, None, counts)
         else:
             sensor = self.catalog.type_of_response(response)
+            if rate is not None:
+                sensor = sensor.at_rate(rate)  # as Placement.sensor_type: the band limit moves with the rate
             reading = np.empty(clean.shape, dtype=float)
             # The pool and the validation block draw their noise from separate streams,
             # so the validation readings are independent of everything the search saw.
@@ -193,9 +207,14 @@ class MeasuredFeatures:
             Passages made here (those not cached already).
         """
         ks = (lambda c: range(int(c))) if self.settings.noise else (lambda c: (-1,) if int(c) > 0 else ())
-        keys = sorted({(p, r, k) for p, r, c in channels for k in ks(c)} - set(self.passages))
+        # A channel may carry a fourth entry, its rate (SearchSpace.channels); keys as in passage().
+        keys = set()
+        for p, r, c, *rate in channels:
+            own = self._own_rate(r, rate[0]) if rate and self.settings.noise else None
+            keys |= {(p, r, k) if own is None else (p, r, k, own) for k in ks(c)}
+        keys = sorted(keys - set(self.passages), key=lambda key: (key[:3], key[3:]))
 
-        def made(key: tuple[str, str, int]) -> _Block | None:
+        def made(key: tuple) -> _Block | None:
             try:
                 return self.passage(*key)
             except Exception:  # left to the first use, which raises it where the set is named
@@ -256,17 +275,18 @@ class MeasuredFeatures:
             values = np.full((len(curves), len(names)), np.nan)
         return list(names), values
 
-    def block(self, position: str, response: str, count: int) -> _Block:
-        """Features of a channel read by ``count`` sensors, averaged over passages."""
+    def block(self, position: str, response: str, count: int, rate: float | None = None) -> _Block:
+        """Features of a channel read by ``count`` sensors at ``rate`` Hz (None: the catalog's), averaged over passages."""
         count = 0 if not self.settings.noise else count
-        key = (position, response, count)
+        rate = self._own_rate(response, rate) if count else None
+        key = (position, response, count) if rate is None else (position, response, count, rate)
         hit = self.blocks.get(key)
         if hit is not None:
             return hit
         if count == 0:
             block = self.passage(position, response, -1)
         else:
-            parts = [self.passage(position, response, k) for k in range(count)]
+            parts = [self.passage(position, response, k, rate) for k in range(count)]
             if count == 1:
                 block = parts[0]
             else:
@@ -276,8 +296,11 @@ class MeasuredFeatures:
         self.blocks[key] = block
         return block
 
-    def check(self, sensor_set: SensorSet) -> list[tuple[str, str, int]]:
+    def check(self, sensor_set: SensorSet) -> list[tuple]:
         """The set's (position, response, count) channels, each checked to be in the data.
+
+        A placement at a rate other than the catalog's gives (position, response,
+        count, rate Hz) instead.
 
         Raises
         ------
@@ -288,9 +311,13 @@ class MeasuredFeatures:
             raise ConfigError(f"Evaluator.evaluate: expected a SensorSet, got {type(sensor_set).__name__}")
         if len(sensor_set) == 0:
             raise ConfigError("Evaluator.evaluate: empty sensor set; add at least one placement")
-        channels = sensor_set.channels(self.catalog)
+        channels = [
+            (p.position, r, p.count) if (own := self._own_rate(r, p.sample_rate_hz)) is None else (p.position, r, p.count, own)
+            for p in sensor_set.placements
+            for r in p.responses(self.catalog)
+        ]
         have = set(self.signals.channels)
-        for position, response, _ in channels:
+        for position, response, *_ in channels:
             if (position, response) not in have:
                 raise ConfigError(
                     f"Evaluator.evaluate: channel {position} {response} is not in the data; "
@@ -306,12 +333,12 @@ class MeasuredFeatures:
         DataFrame, shape (n_conditions, n_features)
             Columns are feature names, in channel order.
         """
-        blocks = [self.block(p, r, c) for p, r, c in self.check(sensor_set)]
+        blocks = [self.block(*ch) for ch in self.check(sensor_set)]
         return pd.DataFrame(
             np.hstack([b.values for b in blocks]), columns=[n for b in blocks for n in b.names]
         )
 
-    def gather(self, channels: list[tuple[str, str, int]]) -> tuple[list[str], list[tuple[str, int]], np.ndarray, Counter]:
+    def gather(self, channels: list[tuple]) -> tuple[list[str], list[tuple[str, Any]], np.ndarray, Counter]:
         """Feature matrix of checked ``channels``: column names, tags, values and warnings.
 
         Returns
@@ -320,16 +347,17 @@ class MeasuredFeatures:
             Feature names, in channel order.
         tags : list of (str, int)
             Per column what its values depend on: its name and how many sensors read
-            it (0 without noise); the key of every fit cache.
+            it (0 without noise), ``"<count>@<rate>"`` at a rate of its own; the key
+            of every fit cache.
         X : ndarray, shape (n_conditions, n_columns)
         counts : Counter
             Warnings of the measurement and the extraction, by class name.
         """
-        blocks = [self.block(p, r, c) for p, r, c in channels]
+        blocks = [self.block(*ch) for ch in channels]
         names = [n for b in blocks for n in b.names]
-        # What a column's values depend on: its name and how many sensors read it.
+        # What a column's values depend on: its name, how many sensors read it, and at what rate.
         noise = self.settings.noise
-        tags = [(n, c if noise else 0) for (_, _, c), b in zip(channels, blocks) for n in b.names]
+        tags = [(n, (c if len(ch) == 3 else f"{c}@{ch[3]:g}") if noise else 0) for ch, b in zip(channels, blocks) for c in (ch[2],) for n in b.names]
         X = np.hstack([b.values for b in blocks]) if blocks else np.empty((len(self.signals), 0))
         counts: Counter = sum((b.warnings for b in blocks), Counter())
         return names, tags, X, counts

@@ -36,7 +36,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from ..columns import ROBUSTNESS_COLUMNS, SEARCH_VALUES, WARNING_CLASSES
+from ..columns import ENERGY_COLUMNS, ROBUSTNESS_COLUMNS, SEARCH_VALUES, WARNING_CLASSES
 from ..errors import ConfigError
 from ..pareto import non_dominated_mask
 from ..sensors import SensorSet
@@ -155,7 +155,7 @@ def order_columns(frame: pd.DataFrame, *, targets: Sequence[str] | None = None) 
     for f in targets:
         validated += [f"{VALIDATION}_{f}", f"{VALIDATION}_{f}_lo", f"{VALIDATION}_{f}_hi"]
     metrics = [f"{m}_{f}" for m in METRIC_ORDER for f in targets]
-    first = [*_ID_COLUMNS, "cost", *validated, *_ROBUSTNESS_COLUMNS, "mre", "mre_pool_lo", "mre_pool_hi", "mre_pool_sd", *metrics, *_SET_COLUMNS]
+    first = [*_ID_COLUMNS, "cost", *validated, *_ROBUSTNESS_COLUMNS, *ENERGY_COLUMNS, "mre", "mre_pool_lo", "mre_pool_hi", "mre_pool_sd", *metrics, *_SET_COLUMNS]
     head = [c for c in first if c in cols]
     verdicts = [c for c in cols if c not in head and c.startswith(_VERDICT_PREFIXES)]
     features = [c for c in cols if c.startswith("features_")]
@@ -237,6 +237,8 @@ def trial_row(attrs: Mapping[str, Any], *, targets: Sequence[str]) -> dict[str, 
         row[name] = _f(metrics.get(name))
     # Filled for every trial when the search computes them (placement.robustness), else NaN.
     for name in ("update_hz", "mre_one_lost", "mre_one_lost_mean", "mre_one_lost_pool"):
+        row[name] = _f(metrics.get(name))
+    for name in ENERGY_COLUMNS:  # placement.power.energy_metrics, for every evaluated trial
         row[name] = _f(metrics.get(name))
     for suffix in ("", "_lo", "_hi"):
         row[f"mre_validation{suffix}"] = _f(metrics.get(f"mre_validation{suffix}"))

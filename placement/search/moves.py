@@ -17,7 +17,11 @@ Moves (:func:`neighbours`)
     ``swap_axis``    one axis read instead of another;
     ``count+1``/``count-1``  one sensor more or less around the circumference;
     ``move``         a placement moved to another position (same type, axes, count);
-    ``retype``       a placement's position and axes kept, another sensor type.
+    ``retype``       a placement's position and axes kept, another sensor type;
+    ``rate-``/``rate+``  the next lower or higher searched sample rate of a placement
+    (only for types with ``space.sample_rates``).
+    Every move but ``retype`` keeps a placement's rate; ``add`` and ``retype`` give
+    the type's default rate (:meth:`SearchSpace.default_rate`).
     Every neighbour lies inside the space (allowed cell, axis subset and count) and
     neighbours are returned in increasing cost, so a search that walks them in
     order reaches the cheap end first.
@@ -25,7 +29,7 @@ Moves (:func:`neighbours`)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Iterable, Iterator, Sequence
 
 import numpy as np
@@ -128,7 +132,9 @@ def _raw_moves(sensor_set: SensorSet, space: SearchSpace) -> Iterator[tuple[Move
         if (position, sensor) in occupied:
             continue
         for axes in _single_axis_options(space, sensor):
-            yield Move("add", position, sensor, f"axes {axes}"), _replace(sensor_set, None, Placement(position, sensor, tuple(int(a) for a in axes), 1))
+            yield Move("add", position, sensor, f"axes {axes}"), _replace(
+                sensor_set, None, Placement(position, sensor, tuple(int(a) for a in axes), 1, space.default_rate(sensor))
+            )
     for pl in sensor_set:
         allowed = set(space.axes[pl.sensor])
         here = set(pl.axes)
@@ -140,13 +146,13 @@ def _raw_moves(sensor_set: SensorSet, space: SearchSpace) -> Iterator[tuple[Move
                 grown = _axes_text(here | {a})
                 if grown in allowed:
                     yield Move("add_axis", pl.position, pl.sensor, f"axes {_axes_text(here)}->{grown}"), _replace(
-                        sensor_set, pl, Placement(pl.position, pl.sensor, tuple(int(c) for c in grown), pl.count)
+                        sensor_set, pl, replace(pl, axes=tuple(int(c) for c in grown))
                     )
             elif len(here) > 1:
                 shrunk = _axes_text(here - {a})
                 if shrunk in allowed:
                     yield Move("remove_axis", pl.position, pl.sensor, f"axes {_axes_text(here)}->{shrunk}"), _replace(
-                        sensor_set, pl, Placement(pl.position, pl.sensor, tuple(int(c) for c in shrunk), pl.count)
+                        sensor_set, pl, replace(pl, axes=tuple(int(c) for c in shrunk))
                     )
         for a in here:
             for b in (1, 2, 3):
@@ -155,26 +161,38 @@ def _raw_moves(sensor_set: SensorSet, space: SearchSpace) -> Iterator[tuple[Move
                 swapped = _axes_text((here - {a}) | {b})
                 if swapped in allowed:
                     yield Move("swap_axis", pl.position, pl.sensor, f"axes {_axes_text(here)}->{swapped}"), _replace(
-                        sensor_set, pl, Placement(pl.position, pl.sensor, tuple(int(c) for c in swapped), pl.count)
+                        sensor_set, pl, replace(pl, axes=tuple(int(c) for c in swapped))
                     )
         if pl.count < space.max_count[pl.position]:
             yield Move("count+1", pl.position, pl.sensor, f"x{pl.count}->x{pl.count + 1}"), _replace(
-                sensor_set, pl, Placement(pl.position, pl.sensor, pl.axes, pl.count + 1)
+                sensor_set, pl, replace(pl, count=pl.count + 1)
             )
         if pl.count > 1:
             yield Move("count-1", pl.position, pl.sensor, f"x{pl.count}->x{pl.count - 1}"), _replace(
-                sensor_set, pl, Placement(pl.position, pl.sensor, pl.axes, pl.count - 1)
+                sensor_set, pl, replace(pl, count=pl.count - 1)
             )
         axes = _axes_text(pl.axes)
         for position in POSITIONS:
             if position == pl.position or (position, pl.sensor) not in space.cells or (position, pl.sensor) in occupied:
                 continue
             if pl.count <= space.max_count[position]:
-                yield Move("move", pl.position, pl.sensor, f"to {position}"), _replace(sensor_set, pl, Placement(position, pl.sensor, pl.axes, pl.count))
+                yield Move("move", pl.position, pl.sensor, f"to {position}"), _replace(sensor_set, pl, replace(pl, position=position))
         for sensor in sorted({t for p, t in space.cells if p == pl.position}):
             if sensor == pl.sensor or (pl.position, sensor) in occupied or axes not in space.axes[sensor]:
                 continue
-            yield Move("retype", pl.position, pl.sensor, f"to {sensor}"), _replace(sensor_set, pl, Placement(pl.position, sensor, pl.axes, pl.count))
+            yield Move("retype", pl.position, pl.sensor, f"to {sensor}"), _replace(
+                sensor_set, pl, Placement(pl.position, sensor, pl.axes, pl.count, space.default_rate(sensor))
+            )
+        rates = space.rates.get(pl.sensor)
+        if rates:
+            # Along the rate: the neighbouring listed rates (the catalog's when the placement has none).
+            here_rate = pl.sample_rate_hz if pl.sample_rate_hz is not None else space.catalog_rates.get(pl.sensor)
+            lower = [r for r in rates if here_rate is not None and r < here_rate]
+            higher = [r for r in rates if here_rate is not None and r > here_rate]
+            for kind, r in (("rate-", lower[-1] if lower else None), ("rate+", higher[0] if higher else None)):
+                if r is not None:
+                    own = None if space.catalog_rates.get(pl.sensor) == r else r
+                    yield Move(kind, pl.position, pl.sensor, f"{here_rate:g}->{r:g} Hz"), _replace(sensor_set, pl, replace(pl, sample_rate_hz=own))
 
 
 def neighbours(
@@ -249,5 +267,5 @@ def random_sparse_set(space: SearchSpace, rng: np.random.Generator, *, max_place
     for position, sensor in cells:
         options = space.axes[sensor]
         axes = options[int(rng.integers(len(options)))]
-        placements.append(Placement(position, sensor, tuple(int(a) for a in axes), 1))
+        placements.append(Placement(position, sensor, tuple(int(a) for a in axes), 1, space.default_rate(sensor)))
     return SensorSet(tuple(placements))

@@ -5,7 +5,10 @@ Objectives
     one ``mre_<F>`` per target (``search.objectives: per_force``); all minimised.
 
 Constraints
-    ``budget`` (``cost − budget ≤ 0``) and ``max_mre`` (``mre − max_mre ≤ 0``), set
+    ``budget`` (``cost − budget ≤ 0``) and ``max_mre`` (``mre − max_mre ≤ 0``), and
+    ``max_power_uW``, ``max_radio_kbps``, ``max_harvest_speed_kmh`` on the set's
+    :data:`~placement.columns.ENERGY_COLUMNS` (a NaN radio rate, no estimate, is
+    feasible: nothing is sent; an infinite harvest speed is not), set
     with ``trial.set_constraint`` (optuna ≥ 5) and mirrored in a ``feasible`` user
     attribute, because optuna-dashboard 0.21 reads only the old constraint format
     (written beside them by :func:`placement.optuna_compat.set_legacy_constraints`).
@@ -46,6 +49,7 @@ from ..columns import (
     ATTR_KEY,
     ATTR_REASON,
     ATTR_RESULT,
+    ENERGY_COLUMNS,
     ROBUSTNESS_ATTRS,
     SEARCH_VALUES,
     TRIAL_OWN_ATTRS,
@@ -272,8 +276,13 @@ class Objective:
     max_mre : float, optional
         Constraint on the combined ``mre`` (in %): ``mre − max_mre ≤ 0``.
     extras : placement.robustness.SearchExtras, optional
-        Adds ``update_hz`` and (when asked) the one-lost errors to every trial, and
-        their constraints ``min_update_hz`` / ``max_mre_one_lost``.
+        Adds ``update_hz``, the energy columns and (when asked) the one-lost errors
+        to every trial, and their constraints ``min_update_hz`` / ``max_mre_one_lost``.
+    max_power_uW, max_radio_kbps, max_harvest_speed_kmh : float, optional
+        Constraints ``power_uW − max_power_uW ≤ 0`` (µW), ``radio_kbps − max_radio_kbps
+        ≤ 0`` (kbit/s), ``harvest_speed_kmh − max_harvest_speed_kmh ≤ 0`` (km/h), on
+        the energy metrics ``extras`` adds (``power_uW``/``radio_kbps`` may also be
+        objectives, read from the same metrics).
     """
 
     def __init__(
@@ -286,7 +295,11 @@ class Objective:
         budget: float | None = None,
         max_mre: float | None = None,
         extras: Any = None,
+        max_power_uW: float | None = None,
+        max_radio_kbps: float | None = None,
+        max_harvest_speed_kmh: float | None = None,
     ) -> None:
+        self.limits = {"max_power_uW": max_power_uW, "max_radio_kbps": max_radio_kbps, "max_harvest_speed_kmh": max_harvest_speed_kmh}
         self.extras = extras  # placement.robustness.SearchExtras: update rate, one-lost fallbacks
         self.evaluator = evaluator
         self.space = space
@@ -318,7 +331,7 @@ class Objective:
         # An objective may read another metric (mre_one_lost: the fallbacks' pool score).
         values = [float(result.cost)] + [metrics.get(SEARCH_VALUES.get(m, m), float("nan")) for m in self.metric_names[1:]]
         ok = all(math.isfinite(v) for v in values) and math.isfinite(metrics.get("mre", float("nan")))
-        constraints = self._constraints(float(result.cost), metrics.get("mre"))
+        constraints = self._constraints(float(result.cost), metrics.get("mre"), metrics)
         if self.extras is not None:
             constraints.update(self.extras.constraints(metrics))
         attrs.update(
@@ -329,6 +342,7 @@ class Objective:
                 # same set (never an objective or a constraint: the search does not see it).
                 **{k: json_safe(metrics[k]) for k in VALIDATION_ATTRS if k in metrics},
                 **{k: json_safe(metrics[k]) for k in ROBUSTNESS_ATTRS if k in metrics},
+                **{k: json_safe(metrics[k]) for k in ENERGY_COLUMNS if k in metrics},
                 ATTR_FEASIBLE: bool(ok and all(c <= 0 for c in constraints.values())),
                 ATTR_RESULT: json_safe(
                     {
@@ -346,12 +360,20 @@ class Objective:
             attrs[ATTR_REASON] = f"undefined {bad[0]} (no usable feature for a target)"
         return Answer(number, tuple(values) if ok else None, constraints, attrs)
 
-    def _constraints(self, cost: float, mre: float | None) -> dict[str, float]:
+    def _constraints(self, cost: float, mre: float | None, metrics: Mapping[str, float] | None = None) -> dict[str, float]:
         out: dict[str, float] = {}
         if self.budget is not None:
             out["budget"] = float(cost - self.budget)
         if self.max_mre is not None and mre is not None and math.isfinite(mre):
             out["max_mre"] = float(mre - self.max_mre)
+        for name, limit in self.limits.items():
+            if limit is None or metrics is None:
+                continue
+            value = float(metrics.get(name.removeprefix("max_"), math.nan))
+            if math.isnan(value) and name == "max_radio_kbps":
+                value = 0.0  # no estimate, nothing sent
+            # inf (never self-powered) stays a finite violation: optuna's constraint values are floats.
+            out[name] = float(value - limit) if math.isfinite(value) else 1e12
         return out
 
     def evaluate_set(self, sensor_set: SensorSet) -> dict[str, Any]:
