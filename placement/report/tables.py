@@ -240,6 +240,8 @@ def trial_row(attrs: Mapping[str, Any], *, targets: Sequence[str]) -> dict[str, 
         row[name] = _f(metrics.get(name))
     for name in ENERGY_COLUMNS:  # placement.power.energy_metrics, for every evaluated trial
         row[name] = _f(metrics.get(name))
+    if math.isnan(row["harvest_speed_kmh"]) and row["power_uW"] > 0:
+        row["harvest_speed_kmh"] = math.inf  # stored as JSON null: no speed on the harvester's curve supplies it
     for suffix in ("", "_lo", "_hi"):
         row[f"mre_validation{suffix}"] = _f(metrics.get(f"mre_validation{suffix}"))
     for f in targets:

@@ -20,8 +20,9 @@ Moves (:func:`neighbours`)
     ``retype``       a placement's position and axes kept, another sensor type;
     ``rate-``/``rate+``  the next lower or higher searched sample rate of a placement
     (only for types with ``space.sample_rates``).
-    Every move but ``retype`` keeps a placement's rate; ``add`` and ``retype`` give
-    the type's default rate (:meth:`SearchSpace.default_rate`).
+    Every move but ``add`` and ``retype`` keeps a placement's rate; ``add`` offers
+    every searched rate, ``retype`` gives the type's default rate
+    (:meth:`SearchSpace.default_rate`).
     Every neighbour lies inside the space (allowed cell, axis subset and count) and
     neighbours are returned in increasing cost, so a search that walks them in
     order reaches the cheap end first.
@@ -124,6 +125,14 @@ def _single_axis_options(space: SearchSpace, sensor: str) -> list[str]:
     return [a for a in options if len(a) == smallest]
 
 
+def _rate_options(space: SearchSpace, sensor: str) -> list[float | None]:
+    """A placement's own rates the space allows for ``sensor`` (None: the catalog's)."""
+    rates = space.rates.get(sensor)
+    if not rates:
+        return [None]
+    return [None if space.catalog_rates.get(sensor) == r else r for r in rates]
+
+
 def _raw_moves(sensor_set: SensorSet, space: SearchSpace) -> Iterator[tuple[Move, SensorSet]]:
     """Every one-move change of ``sensor_set`` that stays in ``space`` (may repeat sets)."""
     occupied = {(p.position, p.sensor): p for p in sensor_set}
@@ -132,9 +141,10 @@ def _raw_moves(sensor_set: SensorSet, space: SearchSpace) -> Iterator[tuple[Move
         if (position, sensor) in occupied:
             continue
         for axes in _single_axis_options(space, sensor):
-            yield Move("add", position, sensor, f"axes {axes}"), _replace(
-                sensor_set, None, Placement(position, sensor, tuple(int(a) for a in axes), 1, space.default_rate(sensor))
-            )
+            # At every searched rate: a budget on power or radio may admit a sensor at a low rate only.
+            for rate in _rate_options(space, sensor):
+                at = "" if rate is None else f" at {rate:g} Hz"
+                yield Move("add", position, sensor, f"axes {axes}{at}"), _replace(sensor_set, None, Placement(position, sensor, tuple(int(a) for a in axes), 1, rate))
     for pl in sensor_set:
         allowed = set(space.axes[pl.sensor])
         here = set(pl.axes)
