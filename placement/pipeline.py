@@ -378,6 +378,7 @@ def run_study(
             "data_source": config.data.source,
             "max_mre": config.search.max_mre,
             "threshold": config.sensitivity.threshold,
+            "energy": {"max_power_uW": config.search.max_power_uW, "harvest_uW": dict(config.energy.harvest_uW), "radio_mode": config.energy.radio_mode},
         }
         t = time.perf_counter()
         data = ReportInput(

@@ -344,10 +344,11 @@ class SensorSet:
         return cls(tuple(placements))
 
     def describe(self, catalog: SensorCatalog | None = None) -> str:
-        """Words for a design meeting: ``sidewall_r: accelerometer [A1, A3] ×1; crown: ...``."""
+        """Words for a design meeting: ``sidewall_r: accelerometer [A1, A3] ×1; crown: ...`` (``… ×1 at 2000 Hz`` at a rate of its own)."""
         catalog = catalog or default_catalog()
         return "; ".join(
-            f"{p.position}: {p.sensor} [{', '.join(p.responses(catalog))}] ×{p.count}" for p in self.placements
+            f"{p.position}: {p.sensor} [{', '.join(p.responses(catalog))}] ×{p.count}" + ("" if p.sample_rate_hz is None else f" at {p.sample_rate_hz:g} Hz")
+            for p in self.placements
         ) or "no sensors"
 
     def cost(self, catalog: SensorCatalog | None = None) -> float:

@@ -341,6 +341,81 @@ def plot_pareto(
     return path
 
 
+def plot_power(
+    pareto: pd.DataFrame,
+    path: str | os.PathLike,
+    *,
+    max_power_uW: float | None = None,
+    harvest_uW: Mapping[float, float] | None = None,
+    title: str = "",
+) -> Path | None:
+    """Validated error against power for the front, coloured by cost (``figures/power.png``).
+
+    Front points (the pool score where the study did not validate) with their
+    95 % intervals, labelled P1, P2, … as in summary.md; the power limit and the
+    harvester's power at each speed of its curve as vertical lines.
+
+    Parameters
+    ----------
+    pareto : DataFrame
+        ``pareto.csv`` with ``power_uW``.
+    path : path
+        PNG to write.
+    max_power_uW : float, optional
+        The search's power limit, µW.
+    harvest_uW : mapping of float to float, optional
+        The harvester curve ``{km/h: µW}``.
+    title : str
+
+    Returns
+    -------
+    Path or None
+        ``path``; None (nothing written) for a front without power figures.
+    """
+    import seaborn as sns
+    from matplotlib.colors import Normalize
+
+    from .tables import VALIDATION, has_validation, short_names
+
+    if pareto.empty or "power_uW" not in pareto.columns or not np.isfinite(_num(pareto, "power_uW")).any():
+        return None
+    plt = _pyplot()
+    sns.set_theme(style="whitegrid", context="notebook")
+    fig = plt.figure(figsize=(9.5, 6.0), dpi=120)
+    ax = fig.add_axes((0.09, 0.12, 0.70, 0.80))
+    validated = has_validation(pareto)
+    power, cost = _num(pareto, "power_uW"), _num(pareto, "cost")
+    err = _num(pareto, VALIDATION if validated else "mre")
+    norm = Normalize(vmin=np.nanmin(cost), vmax=max(np.nanmax(cost), np.nanmin(cost) + 1e-9))
+    cmap = plt.get_cmap("viridis")
+    if validated:
+        lo, hi = _num(pareto, f"{VALIDATION}_lo"), _num(pareto, f"{VALIDATION}_hi")
+        for x, y, a, b, c in zip(power, err, lo, hi, cost):
+            ax.errorbar([x], [y], yerr=[[max(y - a, 0.0)], [max(b - y, 0.0)]], fmt="none", ecolor=cmap(norm(c)), elinewidth=1.2, capsize=3, zorder=3)
+    points = ax.scatter(power, err, c=cost, cmap=cmap, norm=norm, s=55, edgecolor="black", lw=0.5, zorder=4)
+    fig.colorbar(points, ax=ax, fraction=0.05, pad=0.02).set_label("cost [€]")
+    for name, x, y in zip(short_names(pareto), power, err):
+        if np.isfinite(x) and np.isfinite(y):
+            ax.annotate(name, (x, y), xytext=(5, 5), textcoords="offset points", fontsize=8)
+    for v, p in sorted((harvest_uW or {}).items()):
+        ax.axvline(float(p), color="#55a868", ls=":", lw=1.0)
+        ax.text(float(p), 1.0, f" harvester {float(v):g} km/h", transform=ax.get_xaxis_transform(), rotation=90, va="top", ha="left", fontsize=7, color="#55a868")
+    if max_power_uW is not None:
+        ax.axvline(float(max_power_uW), color="#c44e52", ls="--", lw=1.2, label=f"power limit {float(max_power_uW):g} µW")
+        ax.legend(loc="upper right", fontsize=8)
+    if np.nanmax(power) / max(np.nanmin(power[power > 0]) if (power > 0).any() else 1.0, 1e-12) > 20:
+        ax.set_xscale("log")
+    ax.set_xlabel("sensors' mean power [µW]")
+    ax.set_ylabel("mean relative error over targets [%]" + (" (validated)" if validated else " (pool score)"))
+    ax.set_title(title or "error against power")
+    path = Path(path)
+    try:
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
+    return path
+
+
 def position_type_counts(pareto: pd.DataFrame, *, types: Sequence[str], positions: Sequence[str] = POSITIONS) -> pd.DataFrame:
     """How many front configurations use each (position, type).
 

@@ -11,6 +11,9 @@ Sections, in reading order:
    cheaper one recommended;
 4. where the named baselines (the paper's models) stand;
 5. what the next euro buys;
+   (after the robustness section) the power and the harvester: the best set per
+   budget within a power level, and the speed from which each front set runs on
+   the harvester (``facts["energy"]``: ``max_power_uW``, ``harvest_uW``, ``radio_mode``);
 6. runtime, files, dashboard;
 7. diagnostics (last): every warning count, said in words with whether it matters.
 
@@ -54,6 +57,8 @@ from ..names import NOMINAL_ROLLING_RADIUS_M
 
 __all__ = [
     "budget_levels",
+    "power_levels",
+    "power_section",
     "error_column",
     "best_per_budget",
     "cheaper_within_interval",
@@ -574,6 +579,69 @@ def robustness_section(front: pd.DataFrame, baselines: pd.DataFrame, facts: Mapp
     return lines
 
 
+def power_levels(max_power_uW: float | None, harvest_uW: Mapping[float, float]) -> list[float]:
+    """The power levels of the "within X µW" table: the study's limit, else the harvester curve's points (µW)."""
+    if max_power_uW is not None:
+        return [float(max_power_uW)]
+    return sorted({float(p) for p in harvest_uW.values() if float(p) > 0})
+
+
+def _speed_for(power: float, harvest_uW: Mapping[float, float]) -> str:
+    """``"at 60 km/h"`` for a harvester point at that power, else ``""``."""
+    at = [float(v) for v, p in harvest_uW.items() if float(p) == power]
+    return f" (the harvester at {at[0]:g} km/h)" if at else ""
+
+
+def _self_powered_text(name: str, row: Mapping[str, Any], harvest_uW: Mapping[float, float]) -> str:
+    power, speed = _num(row.get("power_uW")), _num(row.get("harvest_speed_kmh"))
+    if not math.isfinite(power):
+        return f"- {name}: power unknown."
+    if power <= 0 or speed == 0:
+        return f"- {name} draws nothing from the harvester."
+    if math.isfinite(speed):
+        return f"- {name} runs on the harvester from {speed:.0f} km/h ({power:.4g} µW); below that it needs a battery."
+    top_v, top_p = max((float(v), float(p)) for v, p in harvest_uW.items())
+    return f"- {name} never runs on the harvester: it draws {power:.4g} µW, above the harvester's {top_p:g} µW at {top_v:g} km/h."
+
+
+def power_section(front: pd.DataFrame, error: str, facts: Mapping[str, Any] | None) -> list[str]:
+    """``## Power and the harvester``: best set per budget within power levels; the speed each front set is self-powered from."""
+    if not facts or front.empty or "power_uW" not in front.columns:
+        return []
+    harvest = {float(k): float(v) for k, v in (facts.get("harvest_uW") or {}).items()}
+    limit = facts.get("max_power_uW")
+    lines = [
+        "## Power and the harvester",
+        "",
+        "`power_uW`: the sensors' mean power over a revolution (the microcontroller and the radio are not counted; "
+        f"`radio_kbps` is the `{facts.get('radio_mode', 'features')}` payload). "
+        + (f"The search kept every set within {_num(limit):g} µW." if limit is not None else "The search had no power limit."),
+        "",
+    ]
+    power = pd.to_numeric(front["power_uW"], errors="coerce")
+    rows = []
+    for level in power_levels(limit, harvest):
+        within = front[power <= level]
+        levels = budget_levels(within["cost"].tolist()) if len(within) else []
+        bands = best_per_budget(within, levels, error=error) if levels else pd.DataFrame()
+        if bands.empty:
+            rows.append({"within": f"{level:g} µW{_speed_for(level, harvest)}", "budget ≤": "–", "best set": "none", "cost": "–", "power": "–", "MRE [95 %]": "–"})
+        for _, b in bands.iterrows():
+            rows.append(
+                {
+                    "within": f"{level:g} µW{_speed_for(level, harvest)}",
+                    "budget ≤": _eur(b["budget"]),
+                    "best set": b["short_name"],
+                    "cost": _eur(b["cost"]),
+                    "power": f"{_num(b['power_uW']):.4g} µW",
+                    "MRE [95 %]": _pct_ci(b.get(error), b.get(f"{error}_lo"), b.get(f"{error}_hi")),
+                }
+            )
+    lines += [_md_table(pd.DataFrame(rows))]
+    lines += [_self_powered_text(str(r["short_name"]), r, harvest) for _, r in front.iterrows()]
+    return lines + [""]
+
+
 def _steps_section(front: pd.DataFrame, error: str) -> list[str]:
     steps = improvement_steps(front, error=error)
     if steps.empty:
@@ -767,6 +835,7 @@ def summary_markdown(
     lines += ["## Where the baselines stand" + (" (validated)" if validated else ""), ""]
     lines += _baselines_section(baselines, front, targets, VALIDATION if has_validation(baselines) else "mre")
     lines += robustness_section(front, baselines, facts.get("robustness"))
+    lines += power_section(front, error, facts.get("energy"))
     lines += ["## What the next euro buys" + (" (validated)" if validated else ""), ""]
     lines += _steps_section(front, error) if len(front) else ["Nothing: the front is empty (see above).", ""]
     lines += [

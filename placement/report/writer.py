@@ -283,12 +283,18 @@ def draw_front(
     is a line in ``notes`` (raised with ``debug``).
     """
     from .early import try_figure
-    from .figures import plot_pareto, plot_position_type_frequency
+    from .figures import plot_pareto, plot_position_type_frequency, plot_power
 
     def attempt(what: str, fn: Callable[[], Any]) -> None:
         try_figure(what, fn, notes, debug=debug)
 
     attempt("pareto", lambda: plot_pareto(trials, pareto, baselines, folder / "pareto.png", budget=config.search.budget, title=f"{config.name}: cost against error", validation=validation))
+    attempt(
+        "power",
+        lambda: plot_power(
+            pareto, folder / "power.png", max_power_uW=config.search.max_power_uW, harvest_uW=dict(config.energy.harvest_uW), title=f"{config.name}: error against power"
+        ),
+    )
     attempt(
         "position_type_frequency",
         lambda: plot_position_type_frequency(pareto, folder / "position_type_frequency.png", types=config.space.types, positions=config.space.positions),
