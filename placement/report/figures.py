@@ -386,7 +386,9 @@ def plot_power(
     validated = has_validation(pareto)
     power, cost = _num(pareto, "power_uW"), _num(pareto, "cost")
     err = _num(pareto, VALIDATION if validated else "mre")
-    norm = Normalize(vmin=np.nanmin(cost), vmax=max(np.nanmax(cost), np.nanmin(cost) + 1e-9))
+    c_lo, c_hi = float(np.nanmin(cost)), float(np.nanmax(cost))
+    # One cost on the whole front: a colour scale of ±1 € around it, not one of 1e-9 €.
+    norm = Normalize(vmin=c_lo - 1.0, vmax=c_hi + 1.0) if c_hi - c_lo < 1e-6 else Normalize(vmin=c_lo, vmax=c_hi)
     cmap = plt.get_cmap("viridis")
     if validated:
         lo, hi = _num(pareto, f"{VALIDATION}_lo"), _num(pareto, f"{VALIDATION}_hi")
@@ -399,7 +401,7 @@ def plot_power(
             ax.annotate(name, (x, y), xytext=(5, 5), textcoords="offset points", fontsize=8)
     for v, p in sorted((harvest_uW or {}).items()):
         ax.axvline(float(p), color="#55a868", ls=":", lw=1.0)
-        ax.text(float(p), 1.0, f" harvester {float(v):g} km/h", transform=ax.get_xaxis_transform(), rotation=90, va="top", ha="left", fontsize=7, color="#55a868")
+        ax.text(float(p), 0.02, f" harvester at {float(v):g} km/h", transform=ax.get_xaxis_transform(), rotation=90, va="bottom", ha="right", fontsize=7, color="#55a868")
     if max_power_uW is not None:
         ax.axvline(float(max_power_uW), color="#c44e52", ls="--", lw=1.2, label=f"power limit {float(max_power_uW):g} µW")
         ax.legend(loc="upper right", fontsize=8)

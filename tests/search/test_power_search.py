@@ -133,3 +133,26 @@ def test_a_lower_rate_never_lowers_the_error_on_average() -> None:
     assert pools == sorted(pools), means
     assert means[-1][1] > means[0][1], means
     assert all(math.isfinite(v) for pair in means for v in pair)
+
+
+def test_summary_says_from_which_speed_each_front_set_is_self_powered() -> None:
+    from placement.report.summary import power_levels, power_section
+
+    harvest = {30.0: 50.0, 60.0: 150.0, 100.0: 300.0}
+    front = pd.DataFrame(
+        {
+            "short_name": ["P1", "P2", "P3"],
+            "config_key": ["a", "b", "c"],
+            "description": ["a", "b", "c"],
+            "cost": [14.0, 35.0, 90.0],
+            "mre": [9.0, 5.0, 1.0],
+            "power_uW": [37.1, 185.5, 1650.0],
+            "harvest_speed_kmh": [22.3, 69.5, math.inf],
+        }
+    )
+    text = "\n".join(power_section(front, "mre", {"max_power_uW": None, "harvest_uW": harvest, "radio_mode": "features"}))
+    assert "P1 runs on the harvester from 22 km/h" in text and "P2 runs on the harvester from 70 km/h" in text
+    assert "P3 never runs on the harvester: it draws 1650 µW, above the harvester's 300 µW at 100 km/h" in text
+    assert power_levels(None, harvest) == [50.0, 150.0, 300.0] and power_levels(150.0, harvest) == [150.0]
+    rows_150 = [line for line in text.splitlines() if line.startswith("| 150 µW")]
+    assert rows_150 == ["| 150 µW (the harvester at 60 km/h) | 20 € | P1 | 14 € | 37.1 µW | 9.00 % |"]  # P2 draws more than 150 µW
