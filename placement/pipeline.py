@@ -52,6 +52,7 @@ REPORT_FILES: tuple[str, ...] = (
     "features.csv",
     "study.yaml",
     "figures/pareto.png",
+    "figures/power.png",
     "figures/position_type_frequency.png",
     "figures/sensitivity_*.png",
     "figures/signals_*.png",
