@@ -156,3 +156,15 @@ def test_summary_says_from_which_speed_each_front_set_is_self_powered() -> None:
     assert power_levels(None, harvest) == [50.0, 150.0, 300.0] and power_levels(150.0, harvest) == [150.0]
     rows_150 = [line for line in text.splitlines() if line.startswith("| 150 µW")]
     assert rows_150 == ["| 150 µW (the harvester at 60 km/h) | 20 € | P1 | 14 € | 37.1 µW | 9.00 % |"]  # P2 draws more than 150 µW
+
+
+def test_energy_constraints_are_named_and_signed_like_budget() -> None:
+    from placement.search import Objective
+
+    config = parse_config(yaml.safe_load((ROOT / "studies" / "tiny.yaml").read_text()))
+    space = SearchSpace.from_config(config.space, config.catalog())
+    objective = Objective(None, space, CAT, budget=40.0, max_power_uW=100.0, max_radio_kbps=10.0, max_harvest_speed_kmh=50.0)
+    got = objective._constraints(35.0, 5.0, {"power_uW": 120.0, "radio_kbps": math.nan, "harvest_speed_kmh": math.inf})
+    # A NaN radio rate (no estimate) sends nothing; a set no speed supplies is infeasible by a finite margin.
+    assert got == {"budget": -5.0, "max_power_uW": 20.0, "max_radio_kbps": -10.0, "max_harvest_speed_kmh": 1e12}
+    assert Objective(None, space, CAT)._constraints(35.0, 5.0, {"power_uW": 120.0}) == {}
