@@ -29,11 +29,9 @@ from typing import Sequence
 
 import pandas as pd
 
-from .config import load_config
 from .data import read_long_csv
 from .errors import PlacementError, PlacementWarning
 from .outputs import check_out_path, prepare_results_dir
-from .runs import write_run_tables
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 
@@ -72,6 +70,11 @@ def build_parser() -> argparse.ArgumentParser:
 def run_design(study: str, output: str | None = None) -> int:
     """Write the run tables of ``study`` (see :mod:`placement.runs`); prints what was written."""
     # The study's own data and runs are not needed to list the runs to make.
+    # The study file's schema and the designs load scipy.stats and scikit-learn (about 1.3 s);
+    # only this subcommand needs them, so ``placement import`` does not pay for them.
+    from .config import load_config
+    from .runs import write_run_tables
+
     config = load_config(study, check_data=False)
     if output is None:
         prepare_results_dir(config.results_dir())
