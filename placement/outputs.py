@@ -21,6 +21,7 @@ This module is a leaf: it imports nothing of placement but the errors.
 from __future__ import annotations
 
 import errno
+import json
 import os
 import shutil
 import tempfile
@@ -28,7 +29,7 @@ from pathlib import Path
 
 from .errors import ConfigError
 
-__all__ = ["MARKER", "LEGACY_FILES", "check_out_path", "check_results_dir", "prepare_results_dir", "discard_results_dir"]
+__all__ = ["MARKER", "LEGACY_FILES", "check_out_path", "check_results_dir", "prepare_results_dir", "discard_results_dir", "marker_study"]
 
 #: The file that marks a folder as a placement results folder.
 MARKER = ".placement"
@@ -37,6 +38,8 @@ MARKER = ".placement"
 LEGACY_FILES: tuple[str, ...] = ("study.db", "study.journal", "trials.csv", "summary.md")
 
 _MARKER_TEXT = "This folder holds the results of a placement study; placement may write into it.\n"
+#: The marker's line naming the folder's study (one study per results folder).
+_STUDY_LINE = "study: "
 _FIX = "choose another folder with --out (or report.out)"
 
 
@@ -114,18 +117,51 @@ def _probe_writable(folder: Path, path: Path) -> None:
 def _foreign_entries(folder: Path) -> list[str] | None:
     """None when ``folder`` is empty or placement's; else a few of the names that make it someone else's."""
     names = sorted(os.listdir(folder))
-    if not names or MARKER in names or any(n in names for n in LEGACY_FILES):
+    # A storage file's companions (its lock, a file moved aside as corrupt, a torn tail kept) are placement's too.
+    ours = tuple(f"{n}." for n in ("study.db", "study.journal"))
+    if not names or MARKER in names or any(n in names for n in LEGACY_FILES) or any(n.startswith(ours) for n in names):
         return None
     return names
 
 
-def check_results_dir(path: str | Path) -> None:
+def marker_study(path: str | Path) -> str | None:
+    """The study name the marker of results folder ``path`` records, or None (no marker, or an older one)."""
+    try:
+        text = (Path(path) / MARKER).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return None
+    for line in text.splitlines():
+        if line.startswith(_STUDY_LINE):
+            try:
+                name = json.loads(line[len(_STUDY_LINE):])
+            except ValueError:
+                return None
+            return name if isinstance(name, str) else None
+    # A marker of an older version: the copy of the study file the reports keep names it.
+    try:
+        import yaml
+
+        copy = Path(path) / "study.yaml"
+        if copy.is_file() and copy.stat().st_size <= 1 << 20:
+            name = (yaml.safe_load(copy.read_text(encoding="utf-8")) or {}).get("name")
+            return name if isinstance(name, str) else None
+    except Exception:  # noqa: BLE001 - an unreadable copy names no study
+        return None
+    return None
+
+
+def check_results_dir(path: str | Path, *, study: str | None = None, fresh: bool = False) -> None:
     """Refuse a results folder placement must not or cannot write, before anything runs.
 
     Parameters
     ----------
     path : path
         The results folder (``StudyConfig.results_dir()``).
+    study : str, optional
+        The study's name: a folder whose marker names another study is refused
+        (a results folder holds one study), unless ``fresh``.
+    fresh : bool
+        ``--fresh``: the folder may be taken over by this study.
 
     Raises
     ------
@@ -157,11 +193,20 @@ def check_results_dir(path: str | Path) -> None:
                 f"results folder {path} holds files placement did not write ({shown}); "
                 f"{_FIX}: a new or empty one, or a results folder of placement's"
             )
+        owner = marker_study(path)
+        if study is not None and owner is not None and owner != study and not fresh:
+            raise ConfigError(
+                f"results folder {path} holds the study {owner!r}, not {study!r}; "
+                f"give this study its own folder with --out, or rerun with --fresh to replace the reports of {owner!r} there"
+            )
     _probe_writable(existing, path)
 
 
-def prepare_results_dir(path: str | Path) -> bool:
+def prepare_results_dir(path: str | Path, *, study: str | None = None) -> bool:
     """Check ``path`` (:func:`check_results_dir`), create it and write the marker.
+
+    ``study`` is recorded in the marker (the folder then holds that study; the
+    caller has refused another one, or was told ``--fresh``).
 
     Returns
     -------
@@ -175,13 +220,14 @@ def prepare_results_dir(path: str | Path) -> bool:
         As :func:`check_results_dir`, or the folder cannot be created.
     """
     path = Path(path)
-    check_results_dir(path)
+    check_results_dir(path, study=study, fresh=True)
     made = not path.exists()
     try:
         path.mkdir(parents=True, exist_ok=True)
         marker = path / MARKER
-        if not marker.exists():
-            marker.write_text(_MARKER_TEXT, encoding="utf-8")
+        text = _MARKER_TEXT + (f"{_STUDY_LINE}{json.dumps(study)}\n" if study is not None else "")
+        if not marker.exists() or (study is not None and marker_study(path) != study):
+            marker.write_text(text, encoding="utf-8")
     except OSError as exc:
         reason = "not writable" if exc.errno in (errno.EACCES, errno.EPERM, errno.EROFS) else "cannot be created"
         raise ConfigError(f"results folder {path} {reason}: {_strerror(exc)}; {_FIX}") from None

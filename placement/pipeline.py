@@ -196,6 +196,73 @@ def _pool_scheme(config: StudyConfig, closed_form: bool) -> str:
     return text + (" of the pool network, each fold's targets withheld (closed form)" if closed_form else ", refitted per fold")
 
 
+def _peek_storage(spec: StorageSpec) -> Any:
+    """An open handle on an existing storage, for reading only; None where there is nothing to read.
+
+    A storage file that does not exist yet is not created (nothing is written
+    before the data exists); a SQLite file without optuna's tables is not given them.
+    """
+    import optuna
+
+    from .storage import open_storage
+
+    if spec.kind == "memory":
+        return None
+    if spec.kind == "rdb":
+        return open_storage(spec)
+    if spec.path is None or not spec.path.is_file() or spec.path.stat().st_size == 0:
+        return None
+    if spec.kind == "journal":
+        from optuna.storages.journal import JournalFileBackend
+
+        return optuna.storages.JournalStorage(JournalFileBackend(str(spec.path)))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return optuna.storages.RDBStorage(spec.url, skip_table_creation=True, skip_compatibility_check=True)
+    except Exception:  # noqa: BLE001 - not optuna's database yet: nothing stored to compare
+        return None
+
+
+def check_stored_study(config: StudyConfig, space: Any, spec: StorageSpec) -> None:
+    """Refuse, before any data is simulated, a stored study of this name made with other settings.
+
+    The same test :func:`placement.search.open_study` makes when it resumes (the
+    objectives and :func:`placement.search.config_fingerprint`), read without
+    writing anything.
+
+    Raises
+    ------
+    ConfigError
+        The stored study was created with different objectives or settings.
+    """
+    import optuna
+
+    from . import search
+    from .storage import dispose
+
+    storage = _peek_storage(spec)
+    if storage is None:
+        return
+    try:
+        try:
+            names = optuna.get_all_study_names(storage)
+        except Exception:  # noqa: BLE001 - an empty or foreign database: nothing stored to compare
+            return
+        if config.name not in names:
+            return
+        study = optuna.load_study(study_name=config.name, storage=storage, sampler=optuna.samplers.RandomSampler(seed=0))
+        metric_names = config.metric_names()
+        if study.metric_names != metric_names or study.user_attrs.get("fingerprint") != search.config_fingerprint(config, space):
+            what = "objectives" if study.metric_names != metric_names else "settings that change the scores"
+            raise ConfigError(
+                f"search: study {config.name!r} in {spec.display} was created with different {what}; "
+                "rerun with --fresh to start over, or give the study another name"
+            )
+    finally:
+        dispose(storage)
+
+
 def run_study(
     config: StudyConfig,
     *,
@@ -249,7 +316,7 @@ def run_study(
     from . import robustness, search
     from .report.early import EarlyFigures, ForkedFigures
     from .report.writer import ReportInput, draw_front, report_tables, write_reports
-    from .storage import resolve
+    from .storage import check_storage, resolve
 
     say = log or (lambda _msg: None)
     timings: dict[str, float] = {}
@@ -259,13 +326,20 @@ def run_study(
         raise ConfigError("--report-only: cannot be combined with --fresh (it would delete the study it reports)")
     spec = storage or resolve(config.search.storage, results_dir=config.results_dir(), workers=1 if report_only else options.workers)
     space = search.SearchSpace.from_config(config.space)
+    # 0. checks that cost nothing, before any data is simulated -----------------
+    check_results_dir(config.results_dir(), study=config.name, fresh=fresh)  # a folder we may not write
     stored = None
     if report_only:
         # Before any work: a missing study is a one-line error that costs nothing.
+        check_storage(spec)
         stored = search.open_stored_study(config, space, spec)
+    else:
+        for note in check_storage(spec, fresh=fresh):
+            say(f"placement: {note}")
+        if not fresh:
+            check_stored_study(config, space, spec)
 
     # 1. data ------------------------------------------------------------------
-    check_results_dir(config.results_dir())  # a folder we may not write: refused before any work
     t = time.perf_counter()
     signals, data_text = load_data(config)
     timings["data"] = time.perf_counter() - t
@@ -334,7 +408,7 @@ def run_study(
     with EarlyFigures(config, smap, signals, debug=debug) as early:
         # 4. storage and search (the first writes) -----------------------------------
         out = config.results_dir()
-        made_out = prepare_results_dir(out)
+        made_out = prepare_results_dir(out, study=config.name)
         t = time.perf_counter()
         if stored is not None:
             outcome = stored

@@ -81,7 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         config = load_config(args.study).with_overrides(n_trials=args.n_trials, seed=args.seed, out=args.out, storage=args.storage)
         # Before the storage is resolved: an unwritable folder is reported as such, not
         # as a storage that cannot be opened, and before any simulation runs.
-        check_results_dir(config.results_dir())
+        check_results_dir(config.results_dir(), study=config.name, fresh=args.fresh)
         for warning in config_warnings(config):
             print(f"placement: warning: {warning}", file=sys.stderr, flush=True)
         say(f"study {config.name}: {config.search.n_trials} trials, sampler {config.search.sampler}, results in {config.results_dir()}")

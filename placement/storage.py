@@ -53,6 +53,7 @@ import contextlib
 import errno
 import fcntl
 import hashlib
+import json
 import os
 import re
 import time
@@ -85,6 +86,10 @@ __all__ = [
     "ATTR_WORKER",
     "ATTR_CLAIM",
     "DEFAULT_HEARTBEAT_S",
+    "check_storage",
+    "load_check",
+    "set_aside",
+    "repair_torn_tail",
 ]
 
 Kind = Literal["memory", "sqlite", "journal", "rdb"]
@@ -710,10 +715,13 @@ class SessionLock:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
+            message = busy_message(self.spec, fd)
             os.close(fd)
-            raise ConfigError(
-                f"--storage {self.spec.display}: another placement run is using this file; wait for it to end, or use PostgreSQL for several runs at once"
-            ) from None
+            raise ConfigError(message) from None
+        with contextlib.suppress(OSError):
+            # Who holds it: a second run names the live PIDs (busy_message).
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         self._fd = fd
         return self
 
@@ -781,3 +789,294 @@ def fail_lost_trials(
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=max_retry)(study, frozen)
     return failed
+
+
+# ------------------------------------------------------------ checks before a run
+#
+# Everything a run needs from its storage is checked before any data is simulated
+# (``placement.pipeline.run_study`` calls :func:`check_storage` first): a storage
+# that cannot be read, reached or written is a user error (exit 2) that costs
+# nothing and writes nothing.  ``--fresh`` on a storage that cannot be read moves
+# the file aside (``<file>.corrupt-<timestamp>``), never deletes it, as pip and
+# git keep what they cannot use.
+
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def _stamp() -> str:
+    return time.strftime("%Y%m%d-%H%M%S")
+
+
+def _aside(path: Path, what: str) -> Path:
+    """A free name beside ``path`` for a file placement moves aside (``<name>.<what>-<timestamp>``)."""
+    base = path.with_name(f"{path.name}.{what}-{_stamp()}")
+    target, i = base, 1
+    while os.path.lexists(target):
+        target, i = base.with_name(f"{base.name}-{i}"), i + 1
+    return target
+
+
+def _journal_state(path: Path) -> str | None:
+    """None when ``path`` is a journal optuna can replay; else its state in a few words.
+
+    Every complete line must be one JSON object with an integer ``op_code`` and
+    the whole file must replay in optuna's :class:`~optuna.storages.JournalStorage`
+    (an unknown operation, a record of a trial that does not exist).  A last line
+    without newline (a write cut short) is not read here: :func:`repair_torn_tail`
+    handles it.
+    """
+    data = path.read_bytes()
+    lines = data.split(b"\n")[:-1]  # the part after the last newline is a torn tail
+    if not lines and data:
+        if not data.startswith(b'{"op_code"'):
+            return "is not an optuna journal file (no complete record)"
+    for n, line in enumerate(lines, start=1):
+        try:
+            record = json.loads(line)
+        except UnicodeDecodeError:
+            return f"is not an optuna journal file (line {n} is not text)"
+        except ValueError:
+            return f"is not an optuna journal file (line {n} is not JSON)"
+        except RecursionError:
+            return f"is not an optuna journal file (line {n} is nested too deeply)"
+        if not isinstance(record, dict) or not isinstance(record.get("op_code"), int) or isinstance(record.get("op_code"), bool):
+            return f"is not an optuna journal file (line {n} is not a journal record)"
+    if not lines:
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            optuna.storages.JournalStorage(_ReadOnlyJournal(lines))
+    except Exception as exc:  # noqa: BLE001 - any failure of the replay is a file optuna cannot read
+        return f"holds records optuna cannot replay ({exc.__class__.__name__})"
+    return None
+
+
+class _ReadOnlyJournal(BaseJournalBackend):
+    """The parsed lines of a journal file, served to optuna's replay (writes nothing)."""
+
+    def __init__(self, lines: list[bytes]) -> None:
+        self._logs = [json.loads(line) for line in lines]
+
+    def read_logs(self, log_number_from: int) -> Iterable[dict[str, Any]]:
+        return list(self._logs[log_number_from:])
+
+    def append_logs(self, logs: list[dict[str, Any]]) -> None:  # pragma: no cover - never called by the check
+        raise ConfigError("the storage check writes nothing")
+
+
+def _sqlite_state(path: Path) -> str | None:
+    """None when ``path`` is an empty file or a SQLite database; else its state in a few words."""
+    import sqlite3
+
+    with open(path, "rb") as f:
+        head = f.read(len(_SQLITE_MAGIC))
+    if not head:
+        return None
+    if head != _SQLITE_MAGIC:
+        return "is not a SQLite database"
+    try:
+        con = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        try:
+            con.execute("SELECT name FROM sqlite_master").fetchall()
+        finally:
+            con.close()
+    except sqlite3.Error as exc:
+        return f"is a damaged SQLite database ({str(exc)[:80]})"
+    return None
+
+
+def load_check(spec: StorageSpec) -> None:
+    """Raise the one-line error when the storage file of ``spec`` exists and cannot be read.
+
+    The loader a run trusts: for any content of the file it either returns (the
+    file loads) or raises :class:`~placement.errors.ConfigError`, never anything else.
+
+    Raises
+    ------
+    ConfigError
+        The file is not an optuna journal (or SQLite database), or optuna cannot
+        replay it; the message names the file, its state and the fix.
+    """
+    path = spec.path
+    if not spec.local_file or path is None or not path.is_file():
+        return
+    try:
+        state = _journal_state(path) if spec.kind == "journal" else _sqlite_state(path)
+    except OSError as exc:
+        raise ConfigError(f"--storage {spec.display}: cannot be read ({os.strerror(exc.errno).lower() if exc.errno else exc}); check its permissions") from None
+    if state is not None:
+        raise ConfigError(
+            f"study storage {path} {state}; rerun with --fresh to start over (the file is moved aside, not deleted), or give another --storage"
+        )
+
+
+def set_aside(spec: StorageSpec) -> Path:
+    """Move the storage file of ``spec`` (and a SQLite file's ``-wal``/``-shm``) to ``<file>.corrupt-<timestamp>``."""
+    assert spec.path is not None
+    target = _aside(spec.path, "corrupt")
+    os.replace(spec.path, target)
+    for extra in ("-wal", "-shm", "-journal"):
+        side = spec.path.with_name(spec.path.name + extra)
+        if side.exists():
+            os.replace(side, target.with_name(target.name + extra))
+    return target
+
+
+def repair_torn_tail(spec: StorageSpec) -> str | None:
+    """Cut a journal's last line without newline (a write cut short); keep the cut bytes beside it.
+
+    Returns
+    -------
+    str or None
+        One line for the user (what was dropped and where it is kept), or None
+        when the journal ends cleanly.
+    """
+    path = spec.path
+    if spec.kind != "journal" or path is None or not path.is_file():
+        return None
+    size = path.stat().st_size
+    if size == 0:
+        return None
+    with open(path, "rb") as f:
+        f.seek(size - 1)
+        if f.read(1) == b"\n":
+            return None
+        block = min(size, 1 << 20)
+        f.seek(size - block)
+        tail = f.read(block)
+    keep = size - block + tail.rfind(b"\n") + 1 if b"\n" in tail else 0
+    torn = _aside(path, "torn")
+    with open(path, "rb") as f:
+        f.seek(keep)
+        torn.write_bytes(f.read())
+    _cut_partial_line(path)
+    return (
+        f"the study storage {path} ended in a record cut short (a run killed while writing): "
+        f"its last {size - keep:,} bytes, a trial that never finished, were dropped and kept in {torn}"
+    )
+
+
+def _writable_problem(path: Path) -> str | None:
+    """Why a file at ``path`` could not be created or written, or None."""
+    if path.is_dir():
+        return f"{path} is a folder, not a file; give a file path"
+    here = path.parent
+    while not os.path.lexists(here) and here != here.parent:
+        here = here.parent
+    if not here.is_dir():
+        return f"{here} is a file, so {path} cannot be created; give a path in a folder"
+    if path.exists():
+        if not os.access(path, os.R_OK | os.W_OK):
+            return f"{path} is read-only for this user; fix its permissions or give another --storage"
+        if not os.access(path.parent, os.W_OK | os.X_OK):
+            # SQLite writes its -wal and -journal files beside the database, the journal its locks.
+            return f"the folder {path.parent} is read-only for this user (the storage writes its lock files there); fix its permissions or give another --storage"
+    elif not os.access(here, os.W_OK | os.X_OK):
+        return f"the folder {here} is read-only for this user, so {path} cannot be created; give another --storage"
+    return None
+
+
+def _live_holders(pid: int) -> list[int]:
+    """``pid`` and its child processes that are alive (Linux ``/proc``; elsewhere ``pid`` alone)."""
+    out = [pid]
+    with contextlib.suppress(OSError, ValueError):
+        for task in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{task}/children") as f:
+                out += [int(c) for c in f.read().split()]
+    return out
+
+
+def session_lock_path(spec: StorageSpec) -> Path | None:
+    """The file a run's :class:`SessionLock` holds, or None for storages without one."""
+    if not spec.local_file or spec.path is None:
+        return None
+    return spec.path.with_name(spec.path.name + ".placement-session.lock")
+
+
+def busy_message(spec: StorageSpec, fd: int) -> str:
+    """The refusal of a second run on a file another run holds, naming the live PIDs."""
+    text = ""
+    with contextlib.suppress(OSError, ValueError):
+        text = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
+    pid = int(text) if text.isdigit() else None
+    if pid is not None and _pid_alive(pid):
+        pids = _live_holders(pid)
+        workers = f", workers {', '.join(map(str, pids[1:]))}" if len(pids) > 1 else ""
+        who = f"another placement run (pid {pid}{workers}) is still running this study"
+        fix = f"wait for it to end, or stop it (kill {pid}) and run the same command again to resume"
+    else:
+        who = "another placement run is using this file"
+        fix = "wait for it to end"
+    return f"--storage {spec.display}: {who}; {fix}, or use PostgreSQL for several runs at once"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def check_storage(spec: StorageSpec, *, fresh: bool = False) -> list[str]:
+    """Check, before any data is simulated, that the study storage can be read and written.
+
+    A storage that cannot be read is refused (or, with ``fresh``, moved aside);
+    a file that cannot be created or written, a run still holding the file, and
+    a database server that cannot be reached are refused.  Nothing is written
+    except what ``fresh`` moves aside and the bytes of a torn journal tail.
+
+    Parameters
+    ----------
+    spec : StorageSpec
+    fresh : bool
+        ``--fresh``: an unreadable storage file is moved to
+        ``<file>.corrupt-<timestamp>`` and the run starts over.
+
+    Returns
+    -------
+    list of str
+        One line per thing done that the user should know (a file moved aside,
+        a torn tail cut).
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file or URL, its state and the fix.
+    """
+    notes: list[str] = []
+    if spec.kind == "memory":
+        return notes
+    if spec.kind == "rdb":
+        dispose(open_storage(spec))  # reachable (server up, driver installed, credentials)
+        return notes
+    if spec.path is None:  # sqlite in memory
+        return notes
+    problem = _writable_problem(spec.path)
+    if problem is not None:
+        raise ConfigError(f"--storage {spec.display}: {problem}")
+    lock = session_lock_path(spec)
+    if lock is not None and lock.exists():
+        with contextlib.suppress(OSError):
+            fd = os.open(lock, os.O_RDONLY)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise ConfigError(busy_message(spec, fd)) from None
+            finally:
+                os.close(fd)
+    try:
+        load_check(spec)
+    except ConfigError:
+        if not fresh:
+            raise
+        moved = set_aside(spec)
+        notes.append(f"the study storage {spec.path} could not be read; moved to {moved}, starting over (--fresh)")
+        return notes
+    torn = repair_torn_tail(spec)
+    if torn is not None:
+        notes.append(torn)
+    return notes
