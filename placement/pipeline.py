@@ -63,6 +63,9 @@ class StudyResult:
         Seconds per stage.
     n_new : int
         Trials run in this call (0 when the study was already complete).
+    n_finished : int
+        Finished trials of the study (complete, or failed with an evaluated
+        set; not the trials lost and retried).
     notes : list of str
         Non-fatal problems (a figure that could not be drawn).
     """
@@ -77,6 +80,7 @@ class StudyResult:
     timings: dict[str, float]
     n_new: int
     notes: list[str] = field(default_factory=list)
+    n_finished: int = 0
 
 
 def _model() -> Any:
@@ -501,4 +505,5 @@ def run_study(
             timings=timings,
             n_new=outcome.n_run,
             notes=outcome.notes + reports.notes,
+            n_finished=len(search.counted_trials(all_trials)),
         )

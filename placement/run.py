@@ -11,11 +11,12 @@ study storage keeps every finished trial, and the same command resumes it).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import sys
 from pathlib import Path
 import time
-from typing import Sequence
+from typing import Any, Sequence
 
 from .errors import PlacementError
 
@@ -65,7 +66,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not args.quiet:
             print(msg, file=sys.stderr, flush=True)
 
+    for stream in (sys.stdout, sys.stderr):
+        # A terminal or pipe that cannot show € or × (PYTHONIOENCODING=ascii) gets '?' instead of a traceback.
+        with contextlib.suppress(AttributeError, ValueError, OSError):
+            stream.reconfigure(errors="replace")  # type: ignore[union-attr]
     t0 = time.perf_counter()
+    from .lifeline import exit_status, parent_signals
+
+    try:
+        with parent_signals():  # SIGTERM stops the run as Ctrl-C does (status 143)
+            return _run(args, say, t0)
+    except KeyboardInterrupt as exc:
+        status = exit_status(exc)
+        how = "terminated (SIGTERM)" if status == 143 else "interrupted"
+        print(
+            f"\nplacement: {how}; finished trials are kept in the study storage, run the same command again to resume",
+            file=sys.stderr,
+        )
+        return status
+
+
+def _run(args: argparse.Namespace, say: Any, t0: float) -> int:
+    """:func:`main` after the arguments: run the study and print its answer; returns the exit status."""
     try:
         from .config import config_warnings, load_config
         from .outputs import check_results_dir
@@ -78,6 +100,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             from .cli import run_design
 
             return run_design(args.study, args.out and str(Path(args.out) / "runs"))
+        try:
+            with open(args.study, "rb"):
+                pass
+        except OSError as exc:  # the user's file, not the machine's fault
+            raise PlacementError(f"{args.study}: cannot read the study file ({exc.strerror or exc}); check the path and its permissions") from None
         config = load_config(args.study).with_overrides(n_trials=args.n_trials, seed=args.seed, out=args.out, storage=args.storage)
         # Before the storage is resolved: an unwritable folder is reported as such, not
         # as a storage that cannot be opened, and before any simulation runs.
@@ -110,13 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
         print(f"placement: error: the machine failed the run: {exc.strerror or _one_line(exc)}{where}; --debug shows the traceback", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(
-            "\nplacement: interrupted; finished trials are kept in the study storage, run the same command again to resume",
-            file=sys.stderr,
-        )
-        return 130
-    print(f"\nPareto front of {config.name} ({len(result.pareto)} configurations, {len(result.trials)} trials, {time.perf_counter() - t0:.0f} s):")
+    print(f"\nPareto front of {config.name} ({len(result.pareto)} configurations, {result.n_finished} trials, {time.perf_counter() - t0:.0f} s):")
     print(front_text(result.pareto, targets=config.targets))
     print(f"\nreports: {result.out_dir}/summary.md")
     if result.dashboard:

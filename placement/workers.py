@@ -41,6 +41,7 @@ from typing import Any, Sequence
 
 import optuna
 
+from . import lifeline
 from .config import StudyConfig
 from .errors import MachineFault, PlacementError, StorageFault
 from .search import Best, EngineJob, EngineStats, Objective, WorkerOptions, claim_serials, counted_trials, local_owner_dead, work
@@ -49,8 +50,10 @@ from .storage import ATTR_WORKER, StorageSpec, StudyLock, dispose, fail_lost_tri
 __all__ = ["supervise"]
 
 
-def _child_main(job: EngineJob, results: Any) -> None:
+def _child_main(job: EngineJob, results: Any, parent: int | None = None) -> None:
     """Entry point of a worker process: run the engine, then report its stats (or its error)."""
+    if parent is not None:
+        lifeline.child_setup(parent)  # lifeline: dies with its parent; SIGINT ignored, SIGTERM stops it quietly
     stats = EngineStats(job.serial)
     code = 0
     try:
@@ -62,6 +65,7 @@ def _child_main(job: EngineJob, results: Any) -> None:
             stats = work(job)
     except KeyboardInterrupt:
         code = 130
+        results.cancel_join_thread()  # lifeline: a stopped worker never blocks (or is interrupted) flushing its queue
     except BaseException as exc:  # reported to the launcher, which decides
         stats.error_type = exc.__class__.__name__
         stats.user_error = isinstance(exc, PlacementError)
@@ -147,7 +151,7 @@ def supervise(
 
     def start(serial: int) -> None:
         job = EngineJob(spec, config, objective, serial, options)
-        p = ctx.Process(target=_child_main, args=(job, results), name=f"placement-worker-{serial}", daemon=False)
+        p = ctx.Process(target=_child_main, args=(job, results, os.getpid()), name=f"placement-worker-{serial}", daemon=False)
         p.start()
         procs[serial] = (p, f"{host}:{p.pid}:{serial}")
 
@@ -188,9 +192,9 @@ def supervise(
                     with lock:
                         lost = fail_lost_trials(study, is_lost=lambda t, o=owner: t.system_attrs.get(ATTR_WORKER) == o, max_retry=options.max_retry)
                     what = f"worker {serial} (pid {p.pid}) {_how(p.exitcode)}" + (f"; its trial {', '.join(map(str, lost))} is retried" if lost else "")
-                    # A killed worker is replaced; one stopped by Ctrl-C (130) is not: the
-                    # launcher gets the same interrupt and stops the run.
-                    if p.exitcode < 0 and show() < n_target and restarts < max_restarts and failure is None:
+                    # A killed worker is replaced, and so is one stopped by a SIGTERM from
+                    # outside (130): the launcher's own stop (Ctrl-C, SIGTERM) never reaches this loop.
+                    if (p.exitcode < 0 or p.exitcode == 130) and show() < n_target and restarts < max_restarts and failure is None:
                         restarts += 1
                         new = claim_serials(study, lock, 1)[0]
                         start(new)
@@ -209,7 +213,7 @@ def supervise(
     except BaseException:
         for q, _o in procs.values():
             with contextlib.suppress(Exception):
-                os.kill(q.pid, signal.SIGINT)
+                os.kill(q.pid, lifeline.STOP_SIGNAL)  # lifeline: workers ignore SIGINT
         for q, _o in procs.values():
             q.join(timeout=10)
             if q.exitcode is None:

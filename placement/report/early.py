@@ -103,7 +103,11 @@ def draw_search_independent(config: Any, smap: Any, signals: Any, folder: Path, 
 Draw = Callable[[Path, list[str], bool], None]
 
 
-def _child(draw: Draw, folder: str) -> None:
+def _child(draw: Draw, folder: str, parent: int | None = None) -> None:
+    if parent is not None:
+        from ..lifeline import die_with_parent
+
+        die_with_parent(parent)  # lifeline: a killed launcher takes its figures child with it
     code = 0
     notes: list[str] = []
     try:
@@ -158,7 +162,7 @@ class ForkedFigures:
             return
         self._folder = Path(tempfile.mkdtemp(prefix="placement-figures-"))
         try:
-            self._process = mp.get_context("fork").Process(target=_child, args=(self.draw, str(self._folder)), daemon=True)
+            self._process = mp.get_context("fork").Process(target=_child, args=(self.draw, str(self._folder), os.getpid()), daemon=True)
             self._process.start()
         except OSError:  # no process to spare: drawn at collect time
             self._process = None

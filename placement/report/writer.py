@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import shlex
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -189,7 +190,7 @@ def write_reports(
     trials, pareto, base = tables.trials, tables.pareto, tables.baselines
 
     notes: list[str] = []
-    dashboard = None if data.storage_url == "memory" else f"optuna-dashboard {data.storage_url}"
+    dashboard = None if data.storage_url == "memory" else f"optuna-dashboard {shlex.quote(data.storage_url)}"  # a path with spaces
     tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
     try:
         (tmp / "figures").mkdir()
