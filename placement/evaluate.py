@@ -105,6 +105,7 @@ from sklearn.base import BaseEstimator, clone
 from .data import Signals
 from .designs import splits as make_splits
 from .designs import validation_block
+from .folds import check_validation, checked_splits  # issue 22
 from .errors import ConfigError, DataError, PlacementWarning
 from .fitting import FitPool
 from .names import CONDITION_COLUMNS, FORCES, POSITIONS, RESPONSES
@@ -441,17 +442,16 @@ class Evaluator:
         self._y = forces
         self._pool, self._val = validation_block(len(signals), s.validation_fraction, seed=self._validation_seed())
         n = self._pool.size
+        if n < 2:  # issue 22: before the fold count, which needs 2 conditions at least
+            raise ConfigError(f"evaluation.validation_fraction: leaves {n} condition(s) of {len(signals)} to search on; add conditions (at least 2 in the pool) or lower it")
         if s.split == "kfold" and s.n_folds > n:
             raise ConfigError(f"evaluation.n_folds: {s.n_folds} folds for {n} conditions in the search pool; use at most {n}")
-        if n < 2:
-            raise ConfigError(f"evaluation.validation_fraction: leaves {n} condition(s) to search on; lower it or add conditions")
         # Splits index the search pool only: the validation block never reaches a fit.
-        self._splits = [
-            (self._pool[train], self._pool[test])
-            for train, test in make_splits(
-                n, kind=s.split, test_fraction=s.test_fraction, n_repeats=s.n_repeats, n_folds=s.n_folds, seed=s.seed
-            )
-        ]
+        raw = make_splits(n, kind=s.split, test_fraction=s.test_fraction, n_repeats=s.n_repeats, n_folds=s.n_folds, seed=s.seed)
+        # issue 22: every fold and the validation block must score every target (placement.folds).
+        raw, self.stratified_folds = checked_splits(self._y[self._pool], raw, targets=s.targets, kind=s.split, n_folds=s.n_folds, n_repeats=s.n_repeats, test_fraction=s.test_fraction, seed=s.seed, threshold=s.mre_threshold)
+        check_validation(self._y[self._pool], self._y[self._val], targets=s.targets, threshold=s.mre_threshold)
+        self._splits = [(self._pool[train], self._pool[test]) for train, test in raw]
         from .metrics import bootstrap_weights, predictive_weights
 
         self._boot = None

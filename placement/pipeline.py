@@ -189,7 +189,7 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
     return Evaluator(signals, config.catalog(), settings, indices=indices)
 
 
-def _pool_scheme(config: StudyConfig, closed_form: bool) -> str:
+def _pool_scheme(config: StudyConfig, closed_form: bool, stratified: bool = False) -> str:
     """How the search scores a set inside the pool, in words (``closed_form``: the folds are the pool network's)."""
     e = config.evaluation
     if e.split == "kfold":
@@ -197,7 +197,9 @@ def _pool_scheme(config: StudyConfig, closed_form: bool) -> str:
     else:
         text = f"{round(100 * e.test_fraction)} % hold-out"
     text += f", {e.n_repeats} repeats" if e.n_repeats > 1 else ""
-    return text + (" of the pool network, each fold's targets withheld (closed form)" if closed_form else ", refitted per fold")
+    return text + (" of the pool network, each fold's targets withheld (closed form)" if closed_form else ", refitted per fold") + (
+        ", folds stratified on |F|" if stratified else ""
+    )
 
 
 def _peek_storage(spec: StorageSpec) -> Any:
@@ -375,6 +377,11 @@ def run_study(
     catalog = config.catalog()
     baselines = config.baseline_sets()
     evaluator = build_evaluator(config, signals, indices, workers=options.workers)
+    if getattr(evaluator, "stratified_folds", False):
+        say(
+            f"evaluation: the seed's {config.evaluation.n_folds} folds left one without a condition above mre_threshold; "
+            "folds stratified on |F| instead (placement.folds)"
+        )
     objective = search.Objective(
         evaluator,
         space,
@@ -389,7 +396,7 @@ def run_study(
         validation = {
             "n_pool": int(evaluator.pool.size),
             "n_validation": int(evaluator.validation.size),
-            "scheme": _pool_scheme(config, evaluator.closed_form),
+            "scheme": _pool_scheme(config, evaluator.closed_form, bool(getattr(evaluator, "stratified_folds", False))),
             "n_bootstrap": int(config.evaluation.n_bootstrap),
             "confidence": float(config.evaluation.confidence),
         }

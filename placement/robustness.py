@@ -23,7 +23,8 @@ One sensor lost (:func:`one_lost`)
     the constraint ``search.max_mre_one_lost`` read the fallbacks' *pool score*
     ``mre_one_lost_pool`` (worst case, k-fold on the pool, like ``mre``), where "no
     estimate" counts as :data:`NO_ESTIMATE_MRE_PCT` (the error of estimating zero
-    force) so that the sampler's crowding distances stay finite.
+    force) so that the sampler's crowding distances stay finite; the constraint
+    reads it as infinite, so such a set is infeasible under any bound.
 
 Update rate (:func:`update_hz`)
     One estimate needs a fresh passage through the contact patch of every placement
@@ -90,6 +91,8 @@ __all__ = [
 #: Pool-score stand-in (%) for "no estimate" (the only sensor lost): the error of
 #: estimating zero force.  Only the search sees it; the tables write ``inf``.
 NO_ESTIMATE_MRE_PCT: float = 100.0
+#: Metric set to 1.0 when a loss leaves no estimate: the constraint ``max_mre_one_lost`` is then infinite.
+NO_ESTIMATE_FLAG = "one_lost_no_estimate"
 
 #: Objective names of the study file whose value the search reads from another
 #: metric: the pool score, never the validated one (the search never sees the block).
@@ -444,13 +447,16 @@ class SearchExtras:
             out["mre_one_lost_mean"] = lost["mre_one_lost_mean"]
             pool = lost["mre_one_lost_pool"]
             out["mre_one_lost_pool"] = pool if math.isfinite(pool) else NO_ESTIMATE_MRE_PCT
+            out[NO_ESTIMATE_FLAG] = 0.0 if math.isfinite(pool) else 1.0  # issue 22: the constraint reads inf, whatever the bound
         return out
 
     def constraints(self, metrics: Mapping[str, float]) -> dict[str, float]:
         """The robustness constraints (``≤ 0`` is feasible); a NaN rate counts as 0 Hz."""
         out: dict[str, float] = {}
         if self.max_mre_one_lost is not None:
-            out["max_mre_one_lost"] = float(metrics.get("mre_one_lost_pool", NO_ESTIMATE_MRE_PCT)) - self.max_mre_one_lost
+            # A loss that leaves no estimate is infeasible under any bound (not 100 %, which a bound ≥ 100 lets through).
+            lost = math.inf if metrics.get(NO_ESTIMATE_FLAG, 0.0) else float(metrics.get("mre_one_lost_pool", math.inf))
+            out["max_mre_one_lost"] = lost - self.max_mre_one_lost
         if self.min_update_hz is not None:
             rate = float(metrics.get("update_hz", math.nan))
             out["min_update_hz"] = self.min_update_hz - (rate if math.isfinite(rate) else 0.0)

@@ -3,8 +3,10 @@
 Exit status: 0 done; 2 a user error (bad study file, dataset, storage URL, a stored
 study that does not match, a results folder placement must not or cannot write),
 reported in one line on stderr and with nothing written; 1 a fault of the machine
-during the run (disk full, an I/O error), also one line; 130 interrupted (the
-study storage keeps every finished trial, and the same command resumes it).
+during the run (disk full, an I/O error), also one line; 3 the study finished
+but its front is empty (no feasible set; the reports say why), one line; 130
+interrupted, 143 terminated by SIGTERM (the study storage keeps every finished
+trial, and the same command resumes it).
 ``--debug`` adds tracebacks.
 """
 
@@ -21,6 +23,9 @@ from typing import Any, Sequence
 from .errors import PlacementError
 
 __all__ = ["main", "console", "build_parser"]
+
+#: Exit status of a study that finished with an empty front (no feasible set): no answer.
+EMPTY_FRONT = 3
 
 #: Longest error line printed: a message may quote user input, and stderr is for people.
 _MAX_LINE = 500
@@ -144,6 +149,18 @@ def _run(args: argparse.Namespace, say: Any, t0: float) -> int:
         print(f"dashboard: {result.dashboard}")
     for note in result.notes:
         print(f"note: {note}", file=sys.stderr)
+    if len(result.pareto) == 0:
+        # Finished, but with no answer: not a success a script may take for one.
+        from .report.summary import infeasibility_reasons
+
+        reasons = infeasibility_reasons(result.trials, budget=config.search.budget, max_mre=config.search.max_mre)
+        why = reasons[0] if reasons else "no trial gave a feasible set"
+        print(
+            f"placement: error: the front is empty ({why}); the trials are kept and {result.out_dir}/summary.md says why; "
+            "loosen the study's constraints or widen search.space, then run again",
+            file=sys.stderr,
+        )
+        return EMPTY_FRONT
     return 0
 
 

@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import optuna
 import pandas as pd
 import pytest
@@ -341,3 +342,77 @@ def test_an_ascii_terminal_and_the_headline_count(tmp_path: Path) -> None:
     assert " 5 trials" in proc.stdout
     dashboard = next(line for line in proc.stdout.splitlines() if line.startswith("dashboard:"))
     assert f"'{out / 'study.journal'}'" in dashboard
+
+
+# ------------------------------------------------------ 6. a lost only sensor
+
+
+def test_a_set_that_cannot_estimate_after_a_loss_is_infeasible_under_any_bound(tmp_path: Path) -> None:
+    search = {"n_trials": 6, "n_sparse": 3, "max_mre_one_lost": 1000}
+    study = write_study(tmp_path, tiny_spec(search=search))
+    proc = run_cli(str(study), "--out", str(tmp_path / "r"), "--no-progress", "--quiet", cwd=tmp_path)
+    assert proc.returncode in (0, 3), proc.stderr[-2000:]
+    trials = pd.read_csv(tmp_path / "r" / "trials.csv")
+    single = trials[trials["n_sensors"] == 1]
+    assert len(single) > 0
+    assert not single["feasible"].any()
+    assert (single["mre_one_lost_pool"].isna() | (single["mre_one_lost_pool"] >= 100)).all()
+
+
+# ------------------------------------------------ 1. folds that score every target
+
+
+def test_folds_that_pass_are_kept_exactly() -> None:
+    from placement.designs import splits
+    from placement.folds import checked_splits
+
+    y = np.random.default_rng(0).normal(size=(40, 2)) * 1000
+    raw = splits(40, kind="kfold", n_folds=5, seed=3)
+    out, stratified = checked_splits(y, raw, targets=("Fx", "Fy"), kind="kfold", n_folds=5, n_repeats=1, test_fraction=0.2, seed=3, threshold=0.05)
+    assert not stratified and out is raw
+
+
+def test_a_fold_without_a_scored_condition_is_stratified_deterministically() -> None:
+    from placement.designs import splits
+    from placement.folds import checked_splits, scored_counts
+
+    y = np.zeros((30, 1))
+    y[[0, 1, 2, 3, 4, 5], 0] = [900, 1000, 800, 1100, 950, 1050]  # six conditions carry the force
+    seed = next(s for s in range(200) if scored_counts(y, splits(30, kind="kfold", n_folds=5, seed=s), 0.05).min() == 0)
+    raw = splits(30, kind="kfold", n_folds=5, seed=seed)
+    kw = dict(targets=("Fx",), kind="kfold", n_folds=5, n_repeats=2, test_fraction=0.2, seed=seed, threshold=0.05)
+    out, stratified = checked_splits(y, raw, **kw)
+    assert stratified and len(out) == 10 and scored_counts(y, out, 0.05).min() >= 1
+    again, _ = checked_splits(y, raw, **kw)
+    assert all((a[1] == b[1]).all() for a, b in zip(out, again))
+    for r in range(2):  # still a partition per repeat
+        assert sorted(np.concatenate([t for _, t in out[5 * r : 5 * r + 5]]).tolist()) == list(range(30))
+
+
+def test_folds_that_cannot_score_a_target_are_refused_naming_the_fix() -> None:
+    from placement.designs import splits
+    from placement.folds import checked_splits
+
+    y = np.zeros((30, 1))
+    y[[0, 1, 2], 0] = 1000.0  # three conditions for five folds
+    with pytest.raises(ConfigError, match=r"fold .* of 5.*\|Fx\|.*n_folds: 3 \(at least 2\).*mre_threshold"):
+        checked_splits(y, splits(30, kind="kfold", n_folds=5, seed=0), targets=("Fx",), kind="kfold", n_folds=5, n_repeats=1, test_fraction=0.2, seed=0, threshold=0.05)
+
+
+def test_the_seed_that_gave_an_empty_fold_now_has_a_front(tmp_path: Path) -> None:
+    study = write_study(tmp_path, tiny_spec(seed=7))
+    proc = run_cli(str(study), "--out", str(tmp_path / "r"), "--no-progress", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "stratified" in proc.stderr
+    assert len(pd.read_csv(tmp_path / "r" / "pareto.csv")) > 0
+    assert "without a validation block" not in (tmp_path / "r" / "summary.md").read_text()
+
+
+def test_an_empty_front_exits_3_in_one_line_and_the_summary_stays_true(tmp_path: Path) -> None:
+    study = write_study(tmp_path, tiny_spec(search={"n_trials": 4, "n_sparse": 1, "max_mre": 0.0001}))
+    proc = run_cli(str(study), "--out", str(tmp_path / "r"), "--no-progress", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 3, proc.stderr[-2000:]
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("placement: error:")]
+    assert len(lines) == 1 and "front is empty" in lines[0]
+    summary = (tmp_path / "r" / "summary.md").read_text()
+    assert "without a validation block" not in summary and "validation block of" in summary

@@ -377,6 +377,13 @@ def _source_lines(facts: Mapping[str, Any], validated: bool) -> list[str]:
             "Accuracy is **validated** on conditions the search never saw, with a 95 % bootstrap interval [lo–hi]; "
             "the pool score is the search's own."
         )
+    elif isinstance(val, Mapping) and val.get("n_validation"):
+        # A block was held out, but nothing below carries a validated error (an empty front).
+        how = (
+            f"A validation block of {_count(val.get('n_validation'))} conditions was held out from the "
+            f"{_count(val.get('n_pool'))} of the search pool, but no set reached the front, so no validated error is "
+            "reported here; Diagnostics says why the trials failed."
+        )
     else:
         how = (
             "**Not validated**: this study ran without a validation block, so every error below is the search's own "
