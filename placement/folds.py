@@ -147,6 +147,11 @@ def checked_splits(
     i, j = np.unravel_index(int(np.argmin(counts)), counts.shape)
     force = targets[j] if j < len(targets) else f"target {j}"
     n_up = int(_above(y, y, threshold)[:, j].sum())
+    if n_up == 0:
+        raise ConfigError(
+            f"evaluation: none of the {len(y)} search-pool conditions has |{force}| above mre_threshold ({threshold:g} × the largest |{force}|), "
+            f"so no fold can score {force}; add conditions that load {force}, or drop it from the study's targets"
+        )
     where = f"fold {i % max(1, n_folds) + 1} of {n_folds}" if kind == "kfold" else "the hold-out test rows"
     fewer = f"evaluation.n_folds: {max(2, min(n_up, n_folds - 1))} (at least 2), " if kind == "kfold" and n_up >= 2 and n_folds > 2 else ""
     raise ConfigError(

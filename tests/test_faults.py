@@ -416,3 +416,35 @@ def test_an_empty_front_exits_3_in_one_line_and_the_summary_stays_true(tmp_path:
     assert len(lines) == 1 and "front is empty" in lines[0]
     summary = (tmp_path / "r" / "summary.md").read_text()
     assert "without a validation block" not in summary and "validation block of" in summary
+
+
+# -------------------------------------------- 7. Ctrl-C with workers, a second run
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads worker PIDs from /proc")
+def test_ctrl_c_with_workers_is_one_line_and_a_second_run_names_the_live_pids(tmp_path: Path) -> None:
+    study = write_study(tmp_path, tiny_spec(search={"n_trials": 40, "n_sparse": 3}))
+    argv = [str(study), "--out", str(tmp_path / "r"), "--workers", "2", "--no-progress"]
+    # A session of its own: Ctrl-C reaches the whole process group, as from a terminal.
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "placement.run", *argv], cwd=tmp_path, env=env(PLACEMENT_TEST_TRIAL_DELAY_S="1"),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+    )
+    try:
+        journal = tmp_path / "r" / "study.journal"
+        deadline = time.monotonic() + 120
+        while not (journal.exists() and len(children(proc.pid)) >= 2) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        workers = children(proc.pid)
+        second = run_cli(*argv, cwd=tmp_path, timeout=120)
+        line = one_line(second)
+        assert f"pid {proc.pid}" in line and "still running" in line
+        assert all(str(w) in line for w in workers), (line, workers)
+        os.killpg(proc.pid, signal.SIGINT)
+        _out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err[-2000:]
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-3000:]
+    assert err.strip().splitlines()[-1].startswith("placement: interrupted")
