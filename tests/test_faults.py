@@ -105,7 +105,7 @@ def worker_pids(parent: int, *, at_least: int, timeout: float = 120) -> set[int]
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads worker PIDs from /proc")
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
 def test_workers_die_with_their_parent(tmp_path: Path, sig: signal.Signals) -> None:
-    study = write_study(tmp_path, tiny_spec(search={"n_trials": 40, "n_sparse": 3}))
+    study = write_study(tmp_path, tiny_spec(search={"n_trials": 12, "n_sparse": 3}))
     proc = subprocess.Popen(
         [sys.executable, "-m", "placement.run", str(study), "--out", str(tmp_path / "r"), "--workers", "2", "--no-progress"],
         cwd=tmp_path,
@@ -134,6 +134,12 @@ def test_workers_die_with_their_parent(tmp_path: Path, sig: signal.Signals) -> N
     if sig == signal.SIGTERM:
         assert proc.returncode == 143, err[-2000:]
         assert "terminated (SIGTERM)" in err and "run the same command again" in err
+    else:
+        # The killed workers' trials are failed and retried by the rerun; the headline counts finished trials only.
+        again = run_cli(str(study), "--out", str(tmp_path / "r"), "--workers", "2", "--no-progress", cwd=tmp_path)
+        assert again.returncode == 0, again.stderr[-2000:]
+        assert "12 trials," in again.stdout, again.stdout
+        assert len(pd.read_csv(tmp_path / "r" / "trials.csv")) >= 12
 
 
 def test_sigterm_stops_like_ctrl_c_and_the_same_command_resumes(tmp_path: Path) -> None:
