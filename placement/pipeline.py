@@ -63,6 +63,9 @@ class StudyResult:
         Seconds per stage.
     n_new : int
         Trials run in this call (0 when the study was already complete).
+    storage_notes : list of str
+        What the storage check did before the run (a file moved aside, a torn
+        tail cut), already given to ``log``.
     n_finished : int
         Finished trials of the study (complete, or failed with an evaluated
         set; not the trials lost and retried).
@@ -81,6 +84,7 @@ class StudyResult:
     n_new: int
     notes: list[str] = field(default_factory=list)
     n_finished: int = 0
+    storage_notes: list[str] = field(default_factory=list)
 
 
 def _model() -> Any:
@@ -335,13 +339,13 @@ def run_study(
     # 0. checks that cost nothing, before any data is simulated -----------------
     check_results_dir(config.results_dir(), study=config.name, fresh=fresh)  # a folder we may not write
     stored = None
+    storage_notes = check_storage(spec, fresh=fresh and not report_only)  # a file moved aside, a torn tail cut
+    for note in storage_notes:
+        say(f"placement: {note}")
     if report_only:
         # Before any work: a missing study is a one-line error that costs nothing.
-        check_storage(spec)
         stored = search.open_stored_study(config, space, spec)
     else:
-        for note in check_storage(spec, fresh=fresh):
-            say(f"placement: {note}")
         if not fresh:
             check_stored_study(config, space, spec)
 
@@ -513,4 +517,5 @@ def run_study(
             n_new=outcome.n_run,
             notes=outcome.notes + reports.notes,
             n_finished=len(search.counted_trials(all_trials)),
+            storage_notes=storage_notes,
         )

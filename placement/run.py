@@ -147,7 +147,7 @@ def _run(args: argparse.Namespace, say: Any, t0: float) -> int:
     print(f"\nreports: {result.out_dir}/summary.md")
     if result.dashboard:
         print(f"dashboard: {result.dashboard}")
-    for note in result.notes:
+    for note in result.notes + (result.storage_notes if args.quiet else []):
         print(f"note: {note}", file=sys.stderr)
     if len(result.pareto) == 0:
         # Finished, but with no answer: not a success a script may take for one.

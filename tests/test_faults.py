@@ -84,15 +84,10 @@ def alive(pid: int) -> bool:
 
 
 def worker_pids(parent: int, *, at_least: int, timeout: float = 120) -> set[int]:
-    """Wait until ``parent`` has ``at_least`` children named placement-worker (the supervisor's)."""
+    """The children of ``parent`` once there are ``at_least`` (the workers: figures are off, the features' pool is gone)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        found = set()
-        for c in children(parent):
-            # multiprocessing names a forked child's process in the parent only; the cmdline is the parent's.
-            # Workers are the children still alive after the features' pool is gone: the figures child is
-            # excluded by report.figures: false.
-            found.add(c)
+        found = children(parent)
         if len(found) >= at_least:
             return found
         time.sleep(0.2)
