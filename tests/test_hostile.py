@@ -397,7 +397,8 @@ def test_the_cheapest_set_follows_the_allowed_axes_and_overrides() -> None:
 
 def test_an_implausible_max_mre_is_warned_before_the_search(workdir: Path, capsys) -> None:
     path = write_study(workdir, tiny_spec(search={"n_trials": 2, "max_mre": 0.001}))
-    assert main([str(path), "--out", str(workdir / "out"), "--storage", "memory", "--no-progress"]) == 0
+    # Every trial infeasible: the front is empty, exit 3 (issue 22).
+    assert main([str(path), "--out", str(workdir / "out"), "--storage", "memory", "--no-progress"]) == 3
     err = capsys.readouterr().err
     warning = (
         "placement: warning: search.max_mre: 0.001 % is below 0.01 %, which no set reaches, so every trial will be infeasible; "
