@@ -108,8 +108,10 @@ def _run(args: argparse.Namespace, say: Any, t0: float) -> int:
         try:
             with open(args.study, "rb"):
                 pass
-        except OSError as exc:  # the user's file, not the machine's fault
+        except PermissionError as exc:  # the user's file, not the machine's fault
             raise PlacementError(f"{args.study}: cannot read the study file ({exc.strerror or exc}); check the path and its permissions") from None
+        except OSError:
+            pass  # a missing file, a folder: load_config names them
         config = load_config(args.study).with_overrides(n_trials=args.n_trials, seed=args.seed, out=args.out, storage=args.storage)
         # Before the storage is resolved: an unwritable folder is reported as such, not
         # as a storage that cannot be opened, and before any simulation runs.
