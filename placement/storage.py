@@ -886,6 +886,17 @@ def _sqlite_state(path: Path) -> str | None:
     return None
 
 
+def _storage_state(spec: StorageSpec) -> str | None:
+    """None when the storage file of ``spec`` is missing or loads; else its state in a few words."""
+    path = spec.path
+    if not spec.local_file or path is None or not path.is_file():
+        return None
+    try:
+        return _journal_state(path) if spec.kind == "journal" else _sqlite_state(path)
+    except OSError as exc:
+        raise ConfigError(f"--storage {spec.display}: cannot be read ({os.strerror(exc.errno).lower() if exc.errno else exc}); check its permissions") from None
+
+
 def load_check(spec: StorageSpec) -> None:
     """Raise the one-line error when the storage file of ``spec`` exists and cannot be read.
 
@@ -899,13 +910,8 @@ def load_check(spec: StorageSpec) -> None:
         replay it; the message names the file, its state and the fix.
     """
     path = spec.path
-    if not spec.local_file or path is None or not path.is_file():
-        return
-    try:
-        state = _journal_state(path) if spec.kind == "journal" else _sqlite_state(path)
-    except OSError as exc:
-        raise ConfigError(f"--storage {spec.display}: cannot be read ({os.strerror(exc.errno).lower() if exc.errno else exc}); check its permissions") from None
-    if state is not None:
+    state = _storage_state(spec)
+    if state is not None and path is not None:
         raise ConfigError(
             f"study storage {path} {state}; rerun with --fresh to start over (the file is moved aside, not deleted), or give another --storage"
         )
@@ -1068,13 +1074,12 @@ def check_storage(spec: StorageSpec, *, fresh: bool = False) -> list[str]:
                 raise ConfigError(busy_message(spec, fd)) from None
             finally:
                 os.close(fd)
-    try:
-        load_check(spec)
-    except ConfigError:
+    state = _storage_state(spec)
+    if state is not None:
         if not fresh:
-            raise
+            load_check(spec)  # raises the one-line error
         moved = set_aside(spec)
-        notes.append(f"the study storage {spec.path} could not be read; moved to {moved}, starting over (--fresh)")
+        notes.append(f"the study storage {spec.path} {state}: moved to {moved}, starting over (--fresh)")
         return notes
     torn = repair_torn_tail(spec)
     if torn is not None:
