@@ -449,3 +449,14 @@ def test_ctrl_c_with_workers_is_one_line_and_a_second_run_names_the_live_pids(tm
     assert proc.returncode == 130, err[-2000:]
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-3000:]
     assert err.strip().splitlines()[-1].startswith("placement: interrupted")
+
+
+def test_fresh_moves_a_sqlite_file_that_is_not_a_database_aside(tmp_path: Path) -> None:
+    db = tmp_path / "study.db"
+    db.write_bytes(b"SQLite format 3\x00" + os.urandom(200))  # the header, then garbage
+    spec = StorageSpec("sqlite", f"sqlite:///{db}", f"sqlite:///{db}", db)
+    with pytest.raises(ConfigError, match="SQLite database"):
+        check_storage(spec)
+    notes = check_storage(spec, fresh=True)
+    aside = [p for p in tmp_path.iterdir() if p.name.startswith("study.db.corrupt-")]
+    assert not db.exists() and len(aside) == 1 and str(aside[0]) in notes[0]
