@@ -52,11 +52,11 @@ __all__ = ["supervise"]
 
 def _child_main(job: EngineJob, results: Any, parent: int | None = None) -> None:
     """Entry point of a worker process: run the engine, then report its stats (or its error)."""
-    if parent is not None:
-        lifeline.child_setup(parent)  # lifeline: dies with its parent; SIGINT ignored, SIGTERM stops it quietly
     stats = EngineStats(job.serial)
     code = 0
     try:
+        if parent is not None:
+            lifeline.child_setup(parent)  # lifeline: dies with its parent; SIGINT ignored, SIGTERM stops it quietly
         with warnings.catch_warnings():
             from .errors import PlacementWarning
 
