@@ -37,7 +37,7 @@ from .runs import study_design
 from .search import WorkerOptions
 from .seeds import study_seeds
 from .sensitivity import design, match_design_runs, sensitivity_map, simulate_design
-from .storage import StorageSpec, resolve
+from .storage import StorageSpec, check_storage, resolve
 from .tire import TireModel
 
 __all__ = ["StudyResult", "load_data", "build_evaluator", "run_study", "REPORT_FILES"]
@@ -79,6 +79,12 @@ class StudyResult:
         Seconds per stage.
     n_new : int
         Trials run in this call (0 when the study was already complete).
+    storage_notes : list of str
+        What the storage check did before the run (a file moved aside, a torn
+        tail cut), already given to ``log``.
+    n_finished : int
+        Finished trials of the study (complete, or failed with an evaluated
+        set; not the trials lost and retried).
     notes : list of str
         Non-fatal problems (a figure that could not be drawn).
     """
@@ -93,6 +99,8 @@ class StudyResult:
     timings: dict[str, float]
     n_new: int
     notes: list[str] = field(default_factory=list)
+    n_finished: int = 0
+    storage_notes: list[str] = field(default_factory=list)
 
 
 def _model() -> Any:
@@ -182,7 +190,7 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
     return Evaluator(signals, config.catalog(), settings, indices=indices)
 
 
-def _pool_scheme(config: StudyConfig, closed_form: bool) -> str:
+def _pool_scheme(config: StudyConfig, closed_form: bool, stratified: bool = False) -> str:
     """How the search scores a set inside the pool, in words (``closed_form``: the folds are the pool network's)."""
     e = config.evaluation
     if e.split == "kfold":
@@ -190,7 +198,76 @@ def _pool_scheme(config: StudyConfig, closed_form: bool) -> str:
     else:
         text = f"{round(100 * e.test_fraction)} % hold-out"
     text += f", {e.n_repeats} repeats" if e.n_repeats > 1 else ""
-    return text + (" of the pool network, each fold's targets withheld (closed form)" if closed_form else ", refitted per fold")
+    return text + (" of the pool network, each fold's targets withheld (closed form)" if closed_form else ", refitted per fold") + (
+        ", folds stratified on |F|" if stratified else ""
+    )
+
+
+def _peek_storage(spec: StorageSpec) -> Any:
+    """An open handle on an existing storage, for reading only; None where there is nothing to read.
+
+    A storage file that does not exist yet is not created (nothing is written
+    before the data exists); a SQLite file without optuna's tables is not given them.
+    """
+    import optuna
+
+    from .storage import open_storage
+
+    if spec.kind == "memory":
+        return None
+    if spec.kind == "rdb":
+        return open_storage(spec)
+    if spec.path is None or not spec.path.is_file() or spec.path.stat().st_size == 0:
+        return None
+    if spec.kind == "journal":
+        from optuna.storages.journal import JournalFileBackend
+
+        return optuna.storages.JournalStorage(JournalFileBackend(str(spec.path)))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return optuna.storages.RDBStorage(spec.url, skip_table_creation=True, skip_compatibility_check=True)
+    except Exception:  # noqa: BLE001 - not optuna's database yet: nothing stored to compare
+        return None
+
+
+def check_stored_study(config: StudyConfig, space: Any, spec: StorageSpec) -> None:
+    """Refuse, before any data is simulated, a stored study of this name made with other settings.
+
+    The same test :func:`placement.search.open_study` makes when it resumes (the
+    objectives and :func:`placement.search.config_fingerprint`), read without
+    writing anything.
+
+    Raises
+    ------
+    ConfigError
+        The stored study was created with different objectives or settings.
+    """
+    import optuna
+
+    from . import search
+    from .storage import dispose
+
+    storage = _peek_storage(spec)
+    if storage is None:
+        return
+    try:
+        try:
+            names = optuna.get_all_study_names(storage)
+        except Exception:  # noqa: BLE001 - an empty or foreign database: nothing stored to compare
+            return
+        if config.name not in names:
+            return
+        study = optuna.load_study(study_name=config.name, storage=storage, sampler=optuna.samplers.RandomSampler(seed=0))
+        metric_names = config.metric_names()
+        if study.metric_names != metric_names or study.user_attrs.get("fingerprint") != search.config_fingerprint(config, space):
+            what = "objectives" if study.metric_names != metric_names else "settings that change the scores"
+            raise ConfigError(
+                f"search: study {config.name!r} in {spec.display} was created with different {what}; "
+                "rerun with --fresh to start over, or give the study another name"
+            )
+    finally:
+        dispose(storage)
 
 
 def run_study(
@@ -249,13 +326,20 @@ def run_study(
         raise ConfigError("--report-only: cannot be combined with --fresh (it would delete the study it reports)")
     spec = storage or resolve(config.search.storage, results_dir=config.results_dir(), workers=1 if report_only else options.workers)
     space = search.SearchSpace.from_config(config.space, config.catalog())
+    # 0. checks that cost nothing, before any data is simulated -----------------
+    check_results_dir(config.results_dir(), study=config.name, fresh=fresh)  # a folder we may not write
     stored = None
+    storage_notes = check_storage(spec, fresh=fresh and not report_only)  # a file moved aside, a torn tail cut
+    for note in storage_notes:
+        say(f"placement: {note}")
     if report_only:
         # Before any work: a missing study is a one-line error that costs nothing.
         stored = search.open_stored_study(config, space, spec)
+    else:
+        if not fresh:
+            check_stored_study(config, space, spec)
 
     # 1. data ------------------------------------------------------------------
-    check_results_dir(config.results_dir())  # a folder we may not write: refused before any work
     t = time.perf_counter()
     signals, data_text = load_data(config)
     timings["data"] = time.perf_counter() - t
@@ -284,6 +368,11 @@ def run_study(
     catalog = config.catalog()
     baselines = config.baseline_sets()
     evaluator = build_evaluator(config, signals, indices, workers=options.workers)
+    if getattr(evaluator, "stratified_folds", False):
+        say(
+            f"evaluation: the seed's {config.evaluation.n_folds} folds left one without a condition above mre_threshold; "
+            "folds stratified on |F| instead (placement.folds)"
+        )
     objective = search.Objective(
         evaluator,
         space,
@@ -301,7 +390,7 @@ def run_study(
         validation = {
             "n_pool": int(evaluator.pool.size),
             "n_validation": int(evaluator.validation.size),
-            "scheme": _pool_scheme(config, evaluator.closed_form),
+            "scheme": _pool_scheme(config, evaluator.closed_form, bool(getattr(evaluator, "stratified_folds", False))),
             "n_bootstrap": int(config.evaluation.n_bootstrap),
             "confidence": float(config.evaluation.confidence),
         }
@@ -322,7 +411,7 @@ def run_study(
     with EarlyFigures(config, smap, signals, debug=debug) as early:
         # 4. storage and search (the first writes) -----------------------------------
         out = config.results_dir()
-        made_out = prepare_results_dir(out)
+        made_out = prepare_results_dir(out, study=config.name)
         t = time.perf_counter()
         if stored is not None:
             outcome = stored
@@ -417,4 +506,6 @@ def run_study(
             timings=timings,
             n_new=outcome.n_run,
             notes=outcome.notes + reports.notes,
+            n_finished=len(search.counted_trials(all_trials)),
+            storage_notes=storage_notes,
         )

@@ -3,23 +3,29 @@
 Exit status: 0 done; 2 a user error (bad study file, dataset, storage URL, a stored
 study that does not match, a results folder placement must not or cannot write),
 reported in one line on stderr and with nothing written; 1 a fault of the machine
-during the run (disk full, an I/O error), also one line; 130 interrupted (the
-study storage keeps every finished trial, and the same command resumes it).
+during the run (disk full, an I/O error), also one line; 3 the study finished
+but its front is empty (no feasible set; the reports say why), one line; 130
+interrupted, 143 terminated by SIGTERM (the study storage keeps every finished
+trial, and the same command resumes it).
 ``--debug`` adds tracebacks.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import sys
 from pathlib import Path
 import time
-from typing import Sequence
+from typing import Any, Sequence
 
 from .errors import PlacementError
 
 __all__ = ["main", "console", "build_parser"]
+
+#: Exit status of a study that finished with an empty front (no feasible set): no answer.
+EMPTY_FRONT = 3
 
 #: Longest error line printed: a message may quote user input, and stderr is for people.
 _MAX_LINE = 500
@@ -65,7 +71,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not args.quiet:
             print(msg, file=sys.stderr, flush=True)
 
+    for stream in (sys.stdout, sys.stderr):
+        # A terminal or pipe that cannot show € or × (PYTHONIOENCODING=ascii) gets '?' instead of a traceback.
+        with contextlib.suppress(AttributeError, ValueError, OSError):
+            stream.reconfigure(errors="replace")  # type: ignore[union-attr]
     t0 = time.perf_counter()
+    from .lifeline import exit_status, parent_signals
+
+    try:
+        with parent_signals():  # SIGTERM stops the run as Ctrl-C does (status 143)
+            return _run(args, say, t0)
+    except KeyboardInterrupt as exc:
+        status = exit_status(exc)
+        how = "terminated (SIGTERM)" if status == 143 else "interrupted"
+        print(
+            f"\nplacement: {how}; finished trials are kept in the study storage, run the same command again to resume",
+            file=sys.stderr,
+        )
+        return status
+
+
+def _run(args: argparse.Namespace, say: Any, t0: float) -> int:
+    """:func:`main` after the arguments: run the study and print its answer; returns the exit status."""
     try:
         from .config import config_warnings, load_config
         from .outputs import check_results_dir
@@ -78,10 +105,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             from .cli import run_design
 
             return run_design(args.study, args.out and str(Path(args.out) / "runs"))
+        try:
+            with open(args.study, "rb"):
+                pass
+        except PermissionError as exc:  # the user's file, not the machine's fault
+            raise PlacementError(f"{args.study}: cannot read the study file ({exc.strerror or exc}); check the path and its permissions") from None
+        except OSError:
+            pass  # a missing file, a folder: load_config names them
         config = load_config(args.study).with_overrides(n_trials=args.n_trials, seed=args.seed, out=args.out, storage=args.storage)
         # Before the storage is resolved: an unwritable folder is reported as such, not
         # as a storage that cannot be opened, and before any simulation runs.
-        check_results_dir(config.results_dir())
+        check_results_dir(config.results_dir(), study=config.name, fresh=args.fresh)
         for warning in config_warnings(config):
             print(f"placement: warning: {warning}", file=sys.stderr, flush=True)
         say(f"study {config.name}: {config.search.n_trials} trials, sampler {config.search.sampler}, results in {config.results_dir()}")
@@ -110,19 +144,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
         print(f"placement: error: the machine failed the run: {exc.strerror or _one_line(exc)}{where}; --debug shows the traceback", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(
-            "\nplacement: interrupted; finished trials are kept in the study storage, run the same command again to resume",
-            file=sys.stderr,
-        )
-        return 130
-    print(f"\nPareto front of {config.name} ({len(result.pareto)} configurations, {len(result.trials)} trials, {time.perf_counter() - t0:.0f} s):")
+    print(f"\nPareto front of {config.name} ({len(result.pareto)} configurations, {result.n_finished} trials, {time.perf_counter() - t0:.0f} s):")
     print(front_text(result.pareto, targets=config.targets))
     print(f"\nreports: {result.out_dir}/summary.md")
     if result.dashboard:
         print(f"dashboard: {result.dashboard}")
-    for note in result.notes:
+    for note in result.notes + (result.storage_notes if args.quiet else []):
         print(f"note: {note}", file=sys.stderr)
+    if len(result.pareto) == 0:
+        # Finished, but with no answer: not a success a script may take for one.
+        from .report.summary import infeasibility_reasons
+
+        reasons = infeasibility_reasons(result.trials, budget=config.search.budget, max_mre=config.search.max_mre)
+        why = reasons[0] if reasons else "no trial gave a feasible set"
+        print(
+            f"placement: error: the front is empty ({why}); the trials are kept and {result.out_dir}/summary.md says why; "
+            "loosen the study's constraints or widen search.space, then run again",
+            file=sys.stderr,
+        )
+        return EMPTY_FRONT
     return 0
 
 

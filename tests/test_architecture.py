@@ -20,11 +20,12 @@ ROOT = Path(os.environ.get("PLACEMENT_ROOT", Path(__file__).resolve().parents[1]
 #: module and a package alike).  A new module must be given a floor here.
 FLOORS: tuple[tuple[str, ...], ...] = (
     # vocabulary and leaves: import nothing of the package
-    ("placement.errors", "placement.names", "placement.columns", "placement.pareto", "placement.seeds", "placement.optuna_compat", "placement.tire.belt", "placement.tire.contact"),
+    ("placement.errors", "placement.names", "placement.lifeline", "placement.columns", "placement.pareto", "placement.seeds", "placement.optuna_compat", "placement.tire.belt", "placement.tire.contact"),
     # parts that know only the vocabulary
     (
         "placement.sensors",
         "placement.measurable",
+        "placement.folds",
         "placement.features",
         "placement.designs",
         "placement.estimator",

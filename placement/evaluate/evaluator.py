@@ -26,6 +26,7 @@ from ..data import Signals
 from ..designs import splits as make_splits
 from ..designs import validation_block
 from ..errors import ConfigError, DataError
+from ..folds import check_validation, checked_splits
 from ..estimator import RBFNetworkRegressor
 from ..sensors import SensorCatalog, SensorSet, default_catalog
 from .measured import MeasuredFeatures
@@ -152,17 +153,20 @@ class Evaluator:
         self._y = forces
         self._pool, self._val = validation_block(len(signals), s.validation_fraction, seed=self._validation_seed())
         n = self._pool.size
+        if n < 2:  # before the fold count, which needs 2 conditions at least
+            raise ConfigError(f"evaluation.validation_fraction: leaves {n} condition(s) of {len(signals)} to search on; add conditions (at least 2 in the pool) or lower it")
         if s.split == "kfold" and s.n_folds > n:
             raise ConfigError(f"evaluation.n_folds: {s.n_folds} folds for {n} conditions in the search pool; use at most {n}")
-        if n < 2:
-            raise ConfigError(f"evaluation.validation_fraction: leaves {n} condition(s) to search on; lower it or add conditions")
         # Splits index the search pool only: the validation block never reaches a fit.
-        self._splits = [
-            (self._pool[train], self._pool[test])
-            for train, test in make_splits(
-                n, kind=s.split, test_fraction=s.test_fraction, n_repeats=s.n_repeats, n_folds=s.n_folds, seed=s.seed
-            )
-        ]
+        raw = make_splits(n, kind=s.split, test_fraction=s.test_fraction, n_repeats=s.n_repeats, n_folds=s.n_folds, seed=s.seed)
+        # Every fold and the validation block must score every target (placement.folds): the
+        # seed's plain folds are kept where they do, else stratified on |F|, else refused.
+        raw, self.stratified_folds = checked_splits(
+            self._y[self._pool], raw, targets=s.targets, kind=s.split, n_folds=s.n_folds,
+            n_repeats=s.n_repeats, test_fraction=s.test_fraction, seed=s.seed, threshold=s.mre_threshold,
+        )
+        check_validation(self._y[self._pool], self._y[self._val], targets=s.targets, threshold=s.mre_threshold)
+        self._splits = [(self._pool[train], self._pool[test]) for train, test in raw]
         # The parts in the order their checks report: a bad estimator before bad
         # indices, bad indices before a condition without wheel spin.
         self._estimator = self._make_estimator(estimator)
