@@ -109,7 +109,8 @@ def _streams(seed: int) -> dict[str, object]:
 
 
 def test_the_seed_reaches_every_stream_from_one_place() -> None:
-    assert STREAMS[:3] == ("design", "evaluation", "validation") and STREAMS[-2:] == ("sampler", "workers")
+    # New streams go last, so the older ones keep their draws (seeds.py).
+    assert STREAMS[:6] == ("design", "evaluation", "validation", "tire_variants", "sampler", "workers")
     a, again, b = _streams(0), _streams(0), _streams(1)
     assert a == again
     for stream in a:
