@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing as mp
 import os
+import signal
 import sys
 import threading
 import warnings
@@ -62,6 +63,13 @@ def _call_forked(item: Any) -> Any:
     return _FORKED(item)  # type: ignore[misc]
 
 
+def _default_sigterm() -> None:
+    # A pool child inherits the launcher's SIGTERM handler (placement.lifeline), which
+    # acts only at the child's next bytecode; Pool.terminate must kill a child at once,
+    # even one blocked on the task queue's lock, or the pool's join waits forever.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def fork_map(fn: Callable[[Any], Any], items: Sequence[Any], processes: int) -> list[Any]:
     """``[fn(x) for x in items]``, shared out among up to ``processes`` forked processes.
 
@@ -75,7 +83,7 @@ def fork_map(fn: Callable[[Any], Any], items: Sequence[Any], processes: int) -> 
         return [fn(x) for x in items]
     _FORKED = fn
     try:
-        with mp.get_context("fork").Pool(min(int(processes), len(items))) as pool:
+        with mp.get_context("fork").Pool(min(int(processes), len(items)), initializer=_default_sigterm) as pool:
             return pool.map(_call_forked, list(items), chunksize=1)
     finally:
         _FORKED = None
