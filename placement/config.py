@@ -49,7 +49,7 @@ from pydantic import (
     model_validator,
 )
 
-from .data import load_dataset
+from .data import load_dataset, load_datasets, tire_groups
 from .designs import make_design
 from .errors import ConfigError, DataError
 from .estimator import RBFNetworkRegressor
@@ -227,7 +227,8 @@ class DataConfig(_Model):
     source: Literal["model", "dataset"] = "model"
     design: DesignConfig = DesignConfig()
     n_samples: int = Field(512, ge=64)
-    path: str | None = None
+    #: One dataset file, or a list of them, one per tire (each condition labelled by its file's stem).
+    path: str | list[str] | None = None
 
 
 # ---------------------------------------------------------------------- sensitivity
@@ -278,7 +279,11 @@ class SensitivityConfig(_Model):
     """
 
     source: Literal["model", "dataset"] | None = None
-    path: str | None = None
+    #: One MDRM-run dataset, or a list of them, one per tire (labelled by the file stems).
+    path: str | list[str] | None = None
+    #: With a list of paths: the tire (file stem) whose runs give the indices, or
+    #: ``pooled`` (the default): each tire's indices on its own runs, averaged over tires.
+    tire: str | None = None
     inputs: dict[str, InputSpec] = Field(default_factory=_paper_inputs)
     n_nodes: int = Field(5, ge=2)
     statistic: Literal["mean", "peak", "rms"] = "mean"
@@ -450,6 +455,19 @@ class SpaceConfig(_Model):
 # ----------------------------------------------------------------------- evaluation
 
 
+class ValidationConfig(_Model):
+    """What the validation block holds out (``evaluation.validation``).
+
+    ``by: tire`` holds out whole tires (the default when ``data.path`` lists several
+    tires): ``hold_out`` names them, else a seeded ``validation_fraction`` of the
+    tires (at least one); the pool's folds then group by tire too.  ``by:
+    condition`` is the condition split of one tire.
+    """
+
+    by: Literal["tire", "condition"] | None = None
+    hold_out: list[str] | None = Field(None, min_length=1)
+
+
 class EvaluationConfig(_Model):
     """How one sensor set is scored (passed to ``placement.evaluate.EvaluatorSettings``).
 
@@ -465,6 +483,7 @@ class EvaluationConfig(_Model):
     mre_threshold: float = Field(0.05, ge=0.0, lt=1.0)
     noise: bool = True
     validation_fraction: float = Field(0.2, ge=0.0, lt=0.9)
+    validation: ValidationConfig = ValidationConfig()
     n_bootstrap: int = Field(2000, ge=100, le=100_000)
     confidence: float = Field(0.95, ge=0.5, lt=1.0)
     #: ``pool``: the folds' held-out predictions come from the pool network with each
@@ -1183,9 +1202,10 @@ def _check_data(config: StudyConfig) -> None:
         if "name" in data.model_fields_set or data.design.options:
             pass  # a design next to a dataset is ignored; documented, not an error
         try:
-            signals = load_dataset(data.path)
+            signals = load_datasets(data.path)
         except DataError as exc:
             raise ConfigError(_clip(f"data.path: {exc}")) from None
+        _check_tire_split(config, signals)
         have = set(signals.channels)
         catalog = config.catalog()
         missing = [
@@ -1215,6 +1235,10 @@ def _check_data(config: StudyConfig) -> None:
     else:
         if data.path is not None:
             raise ConfigError("data.path: only used when data.source is 'dataset', got a path with source 'model'; set source: dataset or remove path")
+        if config.evaluation.validation.hold_out is not None:
+            raise ConfigError(
+                "evaluation.validation.hold_out: names tires of your own datasets (data.path: [one file per tire]); remove it for a model study"
+            )
         try:
             make_design(data.design.name, **data.design.options)
         except ConfigError as exc:
@@ -1224,20 +1248,59 @@ def _check_data(config: StudyConfig) -> None:
             raise ConfigError(_clip(f"data.{message}")) from None
 
 
+def _check_tire_split(config: StudyConfig, signals: Any) -> None:
+    """``evaluation.validation`` against the dataset's tires (one line naming the key and the fix)."""
+    v = config.evaluation.validation
+    groups = tire_groups(signals)
+    labels = [] if groups is None else list(dict.fromkeys(groups.tolist()))
+    if v.by == "condition" and v.hold_out is not None:
+        raise ConfigError("evaluation.validation.hold_out: names held-out tires, which only by: tire holds out; set by: tire or remove hold_out")
+    if groups is None and (v.by == "tire" or v.hold_out is not None):
+        n = 1 if signals.tires is None else len(np.unique(signals.tires))
+        raise ConfigError(
+            f"evaluation.validation.by: tire needs several tires, and the data has {n}; list one dataset file per tire "
+            "in data.path (data.path: [tire_a.npz, tire_b.npz, ...]) or use by: condition"
+        )
+    if v.hold_out is not None:
+        unknown = [t for t in v.hold_out if t not in labels]
+        if unknown:
+            raise ConfigError(f"evaluation.validation.hold_out: unknown tire {_preview(unknown[0])}; the tires are {labels}")
+        if len(set(v.hold_out)) >= len(labels):
+            raise ConfigError(f"evaluation.validation.hold_out: holds out every tire ({labels}); leave at least one to search on")
+
+
+def sensitivity_paths(config: StudyConfig) -> list[str]:
+    """``sensitivity.path`` as a list (one entry per tire's runs)."""
+    path = config.sensitivity.path
+    return [] if path is None else [path] if isinstance(path, str) else list(path)
+
+
 def _check_sensitivity_runs(config: StudyConfig) -> None:
-    """The user's MDRM runs: a readable dataset holding every design node."""
+    """The user's MDRM runs: a readable dataset holding every design node (per tire, with a list)."""
     sens = config.sensitivity
     if sens.source != "dataset":
         if sens.path is not None:
             raise ConfigError("sensitivity.path: only used with sensitivity.source: dataset; set the source or remove the path")
+        if sens.tire is not None:
+            raise ConfigError("sensitivity.tire: only used with sensitivity.source: dataset and a list of paths; remove it")
         return
     if not sens.path:
         raise ConfigError("sensitivity.path: required with source: dataset; give the .npz of your runs of the nodes in mdrm_runs.csv (placement design)")
-    try:
-        runs = load_dataset(sens.path)
-        match_design_runs(runs, design(config.distributions(), n_nodes=sens.n_nodes), source=sens.path)
-    except DataError as exc:
-        raise ConfigError(_clip(f"sensitivity.path: {exc}")) from None
+    paths = sensitivity_paths(config)
+    stems = [Path(p).stem for p in paths]
+    if len(set(stems)) < len(stems):
+        twice = next(s for i, s in enumerate(stems) if s in stems[:i])
+        raise ConfigError(f"sensitivity.path: two files are named {twice!r}, which labels the tire; rename one")
+    if sens.tire is not None and isinstance(sens.path, str):
+        raise ConfigError("sensitivity.tire: picks among the tires of a list of paths; give sensitivity.path as a list or remove tire")
+    if sens.tire is not None and sens.tire != "pooled" and sens.tire not in stems:
+        raise ConfigError(f"sensitivity.tire: unknown tire {_preview(sens.tire)}; use pooled or one of {stems} (the stems of sensitivity.path)")
+    for path in paths:
+        try:
+            runs = load_dataset(path)
+            match_design_runs(runs, design(config.distributions(), n_nodes=sens.n_nodes), source=path)
+        except DataError as exc:
+            raise ConfigError(_clip(f"sensitivity.path: {exc}")) from None
 
 
 def _size_of(raw: Mapping[str, Any], *keys: str) -> Any:
@@ -1401,9 +1464,15 @@ def parse_config(raw: Any, *, base_dir: str | Path | None = None, check_data: bo
     _check_sizes(raw)
     for section in ("data", "sensitivity"):
         block = raw.get(section)
-        if base_dir is not None and isinstance(block, Mapping) and isinstance(block.get("path"), str):
-            path = Path(block["path"]).expanduser()
-            raw[section] = {**block, "path": str(path if path.is_absolute() else (Path(base_dir) / path).resolve())}
+        if base_dir is not None and isinstance(block, Mapping) and isinstance(block.get("path"), (str, list)):
+            def resolved(text: Any) -> Any:
+                if not isinstance(text, str):
+                    return text  # the schema names a non-string entry
+                path = Path(text).expanduser()
+                return str(path if path.is_absolute() else (Path(base_dir) / path).resolve())
+
+            given = block["path"]
+            raw[section] = {**block, "path": [resolved(p) for p in given] if isinstance(given, list) else resolved(given)}
     try:
         config = StudyConfig.model_validate(raw)
     except ValidationError as exc:

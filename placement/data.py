@@ -74,7 +74,7 @@ from .names import (
     RESPONSES,
 )
 
-__all__ = ["Signals", "load_dataset", "read_long_csv", "read_csv_table", "default_file_mode", "FORMAT_VERSION"]
+__all__ = ["Signals", "load_dataset", "load_datasets", "concat", "tire_groups", "read_long_csv", "read_csv_table", "default_file_mode", "FORMAT_VERSION"]
 
 #: Version tag written into dataset files; bumped on an incompatible change.
 FORMAT_VERSION = 1
@@ -449,6 +449,117 @@ def load_dataset(path: str | os.PathLike) -> Signals:
         )
     except DataError as exc:
         raise DataError(f"{path}: {exc}") from None
+
+
+def _difference(a: Signals, b: Signals) -> str | None:
+    """How two tires' datasets differ in what a study must share (None: stackable); dtype never counts."""
+    if a.n_samples != b.n_samples:
+        return f"has a {b.n_samples}-angle grid, {{a}} {a.n_samples}"
+    if not np.allclose(a.angle, b.angle, rtol=0.0, atol=1e-9):
+        k = int(np.argmax(np.abs(a.angle - b.angle)))
+        return f"has other angles than {{a}} (sample {k}: {np.degrees(b.angle[k]):.6g}° against {np.degrees(a.angle[k]):.6g}°)"
+    for what, x, y in (("position", a.positions, b.positions), ("response", a.responses, b.responses)):
+        if set(x) != set(y):
+            extra, lacking = sorted(set(y) - set(x)), sorted(set(x) - set(y))
+            return f"lacks {what}s {lacking} that {{a}} has" if lacking else f"has {what}s {extra} that {{a}} lacks"
+        if x != y:
+            return f"lists its {what}s in another order than {{a}} ({list(y)} against {list(x)})"
+    return None
+
+
+def concat(parts: Iterable[tuple[str, Signals]]) -> Signals:
+    """One :class:`Signals` of several tires' datasets, each condition labelled with its tire.
+
+    Parameters
+    ----------
+    parts : iterable of (label, Signals)
+        One entry per tire or construction, e.g. ``("tire_a", signals_a)``.  A part
+        that carries its own ``tires`` labels keeps them as ``"<label>/<own label>"``.
+
+    Returns
+    -------
+    Signals
+        The parts' conditions in the given order; ``tires`` set for every condition;
+        ``values`` float64 when the parts' dtypes differ; ``meta`` ``{"tires": {label: meta}}``.
+
+    Raises
+    ------
+    DataError
+        No part, duplicate labels, or parts whose angle grids, positions or responses
+        differ (one line naming both labels and the difference).
+    """
+    parts = list(parts)
+    if not parts:
+        raise DataError("concat: no datasets to stack")
+    labels = [str(label) for label, _ in parts]
+    dup = sorted({x for x in labels if labels.count(x) > 1})
+    if dup:
+        raise DataError(f"concat: tire {dup[0]!r} given twice; give every tire's file its own name")
+    first_label, first = labels[0], parts[0][1]
+    for label, sig in zip(labels[1:], [p for _, p in parts[1:]]):
+        diff = _difference(first, sig)
+        if diff is not None:
+            raise DataError(f"{label} {diff.format(a=first_label)}; export every tire with the same channels on the same grid")
+    tires = np.concatenate(
+        [np.full(len(sig), label) if sig.tires is None else np.char.add(f"{label}/", sig.tires.astype(str)) for label, (_, sig) in zip(labels, parts)]
+    )
+    dtype = np.result_type(*[sig.values.dtype for _, sig in parts])
+    return Signals(
+        values=np.concatenate([np.asarray(sig.values, dtype=dtype) for _, sig in parts]),
+        angle=first.angle,
+        conditions=pd.concat([sig.conditions for _, sig in parts], ignore_index=True),
+        forces=pd.concat([sig.forces for _, sig in parts], ignore_index=True),
+        derived=pd.concat([sig.derived for _, sig in parts], ignore_index=True),
+        positions=first.positions,
+        responses=first.responses,
+        meta={"tires": {label: dict(sig.meta) for label, (_, sig) in zip(labels, parts)}},
+        tires=tires,
+    )
+
+
+def load_datasets(paths: str | os.PathLike | Iterable[str | os.PathLike]) -> Signals:
+    """Read one dataset, or several (one file per tire) stacked into one labelled :class:`Signals`.
+
+    Parameters
+    ----------
+    paths : path or list of paths
+        A single path is :func:`load_dataset`.  A list: each file is one tire,
+        labelled by its stem (``tire_a.npz`` → ``tire_a``); see :func:`concat`.
+
+    Raises
+    ------
+    DataError
+        One line naming the file: what :func:`load_dataset` refuses, two files with
+        the same stem, or two tires whose grids or channels differ (naming both).
+    """
+    if isinstance(paths, (str, os.PathLike)):
+        return load_dataset(paths)
+    files = [Path(p) for p in paths]
+    if not files:
+        raise DataError("data.path: an empty list; give one dataset file per tire")
+    stems = [f.stem for f in files]
+    for i, stem in enumerate(stems):
+        if stem in stems[:i]:
+            raise DataError(f"{files[i]} and {files[stems.index(stem)]} have the same name {stem!r}, which labels the tire; rename one")
+    loaded = [(f, load_dataset(f)) for f in files]
+    first_file, first = loaded[0]
+    for f, sig in loaded[1:]:
+        diff = _difference(first, sig)
+        if diff is not None:
+            raise DataError(f"{f.name} {diff.format(a=first_file.name)}; export every tire with the same channels on the same grid")
+    return concat([(f.stem, sig) for f, sig in loaded])
+
+
+def tire_groups(signals: Signals) -> np.ndarray | None:
+    """Per-condition tire labels when they group conditions, else None.
+
+    None without labels, with one tire, and when every condition is its own tire
+    (the simulated line): those keep the condition split.
+    """
+    if signals.tires is None:
+        return None
+    n_tires = len(np.unique(signals.tires))
+    return signals.tires if 1 < n_tires < len(signals) else None
 
 
 def _fmt(value: object) -> str:

@@ -16,6 +16,13 @@ front comes out empty.  :func:`checked_splits` finds this before the search:
 
 The validation block is drawn once from its own stream and is only checked
 (:func:`check_validation`).
+
+With several tires of one's own (``Signals.tires`` grouping the conditions), the
+validation block holds out whole tires (:func:`tire_block`, scikit-learn
+``GroupShuffleSplit``) and the pool's splits never cut a tire
+(:func:`group_splits`: ``GroupKFold`` with shuffled tire order, or
+``GroupShuffleSplit``); step 2 is then ``StratifiedGroupKFold``.  The pool score
+is thereby the error on tires the fit never saw.
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["MIN_SCORED", "scored_counts", "checked_splits", "check_validation"]
+__all__ = ["MIN_SCORED", "scored_counts", "checked_splits", "check_validation", "tire_block", "group_splits"]
 
 #: Test conditions above the MRE threshold a fold needs per target for a defined MRE.
 MIN_SCORED = 1
@@ -75,8 +82,95 @@ def _labels(y: np.ndarray, threshold: float, n_folds: int) -> np.ndarray:
     return labels
 
 
-def _stratified(y: np.ndarray, *, kind: str, n_folds: int, n_repeats: int, test_fraction: float, seed: int, threshold: float) -> list[Split]:
-    from sklearn.model_selection import StratifiedKFold, StratifiedShuffleSplit
+def tire_block(groups: np.ndarray, fraction: float, *, seed: int, hold_out: Sequence[str] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Split conditions once into a search pool and a validation block of whole tires.
+
+    Parameters
+    ----------
+    groups : ndarray of str, shape (n,)
+        Each condition's tire label.
+    fraction : float
+        Share of the *tires* held out, in [0, 1): ``round(fraction · n_tires)``,
+        at least one when ``fraction > 0``, at most ``n_tires − 1``; 0 holds out none.
+    seed : int
+        The study's validation stream (``GroupShuffleSplit``'s ``random_state``).
+    hold_out : sequence of str, optional
+        The tires to hold out, instead of a seeded choice.
+
+    Returns
+    -------
+    pool, validation : ndarray of int64
+        Sorted, disjoint row indices covering ``range(n)``; no tire in both.
+
+    Raises
+    ------
+    ConfigError
+        An unknown tire in ``hold_out`` (naming the known ones), or every tire held out.
+    """
+    from sklearn.model_selection import GroupShuffleSplit
+
+    groups = np.asarray(groups).astype(str)
+    labels = list(dict.fromkeys(groups.tolist()))
+    rows = np.arange(len(groups), dtype=np.int64)
+    if hold_out is not None:
+        unknown = [t for t in hold_out if t not in labels]
+        if unknown:
+            raise ConfigError(f"evaluation.validation.hold_out: unknown tire {unknown[0]!r}; the tires are {labels}")
+        val = np.isin(groups, list(hold_out))
+        if val.all():
+            raise ConfigError(f"evaluation.validation.hold_out: holds out every tire ({labels}); leave at least one to search on")
+        return rows[~val], rows[val]
+    if fraction == 0:
+        return rows, rows[:0]
+    n_val = min(max(1, int(round(float(fraction) * len(labels)))), len(labels) - 1)
+    pool, val = next(GroupShuffleSplit(n_splits=1, test_size=n_val, random_state=int(seed) % 2**32).split(rows, groups=groups))
+    return np.sort(pool).astype(np.int64), np.sort(val).astype(np.int64)
+
+
+def group_splits(groups: np.ndarray, *, kind: str, n_folds: int, n_repeats: int, test_fraction: float, seed: int) -> list[Split]:
+    """The pool's (train, test) splits, every tire wholly on one side.
+
+    ``kfold``: per repeat, scikit-learn ``GroupKFold(shuffle=True)`` (tires in a
+    seeded order, folds balanced by condition count); ``holdout``:
+    ``GroupShuffleSplit`` with ``test_fraction`` of the tires.  Seeds come from
+    ``seed`` (the evaluation stream), one per repeat.
+
+    Raises
+    ------
+    ConfigError
+        More folds than the pool has tires, or a hold-out of fewer than two tires.
+    """
+    from sklearn.model_selection import GroupKFold, GroupShuffleSplit
+
+    groups = np.asarray(groups).astype(str)
+    n_tires = len(np.unique(groups))
+    x = np.zeros((len(groups), 1))
+    rng = np.random.default_rng([int(seed), 23])  # the study seed, a stream of its own
+    if kind == "kfold":
+        if n_folds > n_tires:
+            raise ConfigError(
+                f"evaluation.n_folds: {n_folds} folds for {n_tires} tires in the search pool (a fold holds out whole tires); "
+                f"use n_folds: {n_tires} or fewer, add tires, or use evaluation.validation.by: condition"
+            )
+        out: list[Split] = []
+        for _ in range(n_repeats):
+            cv = GroupKFold(n_splits=n_folds, shuffle=True, random_state=int(rng.integers(2**31 - 1)))
+            out += [(np.sort(tr).astype(np.intp), np.sort(te).astype(np.intp)) for tr, te in cv.split(x, groups=groups)]
+        return out
+    if n_tires < 2:
+        raise ConfigError(
+            f"evaluation.split: a hold-out inside the search pool needs two tires there, got {n_tires}; "
+            "add tires, or use evaluation.validation.by: condition"
+        )
+    n_test = min(max(1, int(round(float(test_fraction) * n_tires))), n_tires - 1)
+    cv = GroupShuffleSplit(n_splits=n_repeats, test_size=n_test, random_state=int(rng.integers(2**31 - 1)))
+    return [(np.sort(tr).astype(np.intp), np.sort(te).astype(np.intp)) for tr, te in cv.split(x, groups=groups)]
+
+
+def _stratified(
+    y: np.ndarray, *, kind: str, n_folds: int, n_repeats: int, test_fraction: float, seed: int, threshold: float, groups: np.ndarray | None = None
+) -> list[Split]:
+    from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold, StratifiedShuffleSplit
 
     n = len(y)
     labels = _labels(y, threshold, n_folds)
@@ -86,6 +180,16 @@ def _stratified(y: np.ndarray, *, kind: str, n_folds: int, n_repeats: int, test_
         warnings.simplefilter("ignore")  # "the least populated class has only k members": expected here
         for _ in range(n_repeats):
             state = int(rng.integers(2**31 - 1))
+            if groups is not None:
+                # Whole tires per fold, balanced on |F|; a hold-out takes the first of 1/test_fraction folds.
+                k = n_folds if kind == "kfold" else max(2, int(round(1.0 / float(test_fraction))))
+                try:
+                    parts = list(StratifiedGroupKFold(n_splits=k, shuffle=True, random_state=state).split(np.zeros((n, 1)), labels, groups))
+                except ValueError:
+                    return []
+                parts = parts if kind == "kfold" else parts[:1]
+                out += [(np.sort(train).astype(np.intp), np.sort(test).astype(np.intp)) for train, test in parts]
+                continue
             if kind == "kfold":
                 cv = StratifiedKFold(n_splits=n_folds, shuffle=True, random_state=state)
             else:
@@ -110,6 +214,7 @@ def checked_splits(
     test_fraction: float,
     seed: int,
     threshold: float,
+    groups: np.ndarray | None = None,
 ) -> tuple[list[Split], bool]:
     """The pool's splits, unchanged when each scores every target; else stratified; else refused.
 
@@ -125,6 +230,9 @@ def checked_splits(
         As given to ``placement.designs.splits``.
     threshold : float
         ``evaluation.mre_threshold``.
+    groups : ndarray of str, optional
+        The pool's tire labels when its splits group by tire: the stratified
+        folds then keep every tire whole (``StratifiedGroupKFold``).
 
     Returns
     -------
@@ -141,7 +249,7 @@ def checked_splits(
     counts = scored_counts(y, splits, threshold)
     if _ok(counts):
         return splits, False
-    again = _stratified(y, kind=kind, n_folds=n_folds, n_repeats=n_repeats, test_fraction=test_fraction, seed=seed, threshold=threshold)
+    again = _stratified(y, kind=kind, n_folds=n_folds, n_repeats=n_repeats, test_fraction=test_fraction, seed=seed, threshold=threshold, groups=groups)
     if again and _ok(scored_counts(y, again, threshold)):
         return again, True
     i, j = np.unravel_index(int(np.argmin(counts)), counts.shape)

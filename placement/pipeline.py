@@ -23,10 +23,10 @@ import pandas as pd
 
 from . import robustness, search
 from .columns import ATTR_KEY
-from .config import StudyConfig
-from .data import load_dataset
+from .config import StudyConfig, sensitivity_paths
+from .data import load_dataset, load_datasets, tire_groups
 from .errors import ConfigError, PlacementError, PlacementWarning
-from .evaluate import Evaluator, EvaluatorSettings, feature_indices
+from .evaluate import Evaluator, EvaluatorSettings, feature_indices, pooled_indices
 from .fitting import available_cores
 from .names import NOMINAL_LINER_RADIUS_M, RATED_CONTACT_HALF_LENGTH_M
 from .outputs import check_results_dir, discard_results_dir, prepare_results_dir
@@ -110,6 +110,12 @@ def _model() -> Any:
 def load_data(config: StudyConfig) -> tuple[Any, str]:
     """The training/test signals and a one-line description of their source."""
     if config.data.source == "dataset":
+        if isinstance(config.data.path, list):
+            signals = load_datasets(config.data.path)
+            tires = tire_groups(signals)
+            n_tires = 1 if tires is None else len(np.unique(tires))
+            names = ", ".join(Path(p).name for p in config.data.path)
+            return signals, f"datasets {names} ({n_tires} tires), {len(signals)} conditions"
         signals = load_dataset(config.data.path)  # type: ignore[arg-type]
         return signals, f"dataset {Path(str(config.data.path)).name}, {len(signals)} conditions"
     conditions = study_design(config)
@@ -125,12 +131,49 @@ def sensitivity_runs(config: StudyConfig) -> tuple[Any, str]:
     embedded model simulates them.
     """
     d = design(config.distributions(), n_nodes=config.sensitivity.n_nodes)
+    if config.sensitivity.source == "dataset" and isinstance(config.sensitivity.path, list):
+        # Several tires' runs: the named tire's, or (pooled) the first tire's for the 21-area map
+        # while the indices average every tire's (study_indices).
+        by_tire = tire_runs(config)
+        tire = config.sensitivity.tire or "pooled"
+        if tire == "pooled" and len(by_tire) > 1:
+            first = next(iter(by_tire))
+            return by_tire[first], (
+                f"MDRM runs from your datasets of tires {', '.join(by_tire)} ({d.n_runs} runs each), indices averaged over the tires; "
+                f"the sensitivity map is tire {first}'s"
+            )
+        tire = next(iter(by_tire)) if tire == "pooled" else tire
+        return by_tire[tire], f"MDRM runs from your dataset of tire {tire} ({d.n_runs} runs)"
     if config.sensitivity.source == "dataset":
         path = str(config.sensitivity.path)
         runs = match_design_runs(load_dataset(path), d, source=Path(path).name)
         return runs, f"MDRM runs from your dataset {Path(path).name} ({d.n_runs} runs)"
     runs = simulate_design(d, _model(), n_samples=config.data.n_samples)
     return runs, f"MDRM runs of the embedded tire model ({d.n_runs} runs)"
+
+
+def tire_runs(config: StudyConfig) -> dict[str, Any]:
+    """Each tire's MDRM runs (``sensitivity.path`` as a list), by file stem, in the design's order."""
+    d = design(config.distributions(), n_nodes=config.sensitivity.n_nodes)
+    return {Path(p).stem: match_design_runs(load_dataset(p), d, source=Path(p).name) for p in sensitivity_paths(config)}
+
+
+def study_indices(config: StudyConfig, runs: Any) -> pd.DataFrame | None:
+    """The first-order indices the inner loop selects by (None with ``selection: none``).
+
+    From ``runs`` (:func:`sensitivity_runs`), or with ``sensitivity.tire: pooled``
+    over a list of tires' runs, each tire's own indices averaged
+    (``placement.evaluate.pooled_indices``).
+    """
+    if config.sensitivity.selection != "mdrm":
+        return None
+    distributions, n_nodes, windows = config.distributions(), config.sensitivity.n_nodes, config.features.windows
+    s = config.sensitivity
+    if s.source == "dataset" and isinstance(s.path, list) and len(s.path) > 1 and (s.tire or "pooled") == "pooled":
+        return pooled_indices(
+            {tire: feature_indices(None, distributions, n_nodes=n_nodes, signals=r, windows=windows) for tire, r in tire_runs(config).items()}
+        )
+    return feature_indices(None, distributions, n_nodes=n_nodes, signals=runs, windows=windows)
 
 
 def _map_geometry(runs: Any) -> Any:
@@ -186,8 +229,41 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
         threads=evaluation_threads(config, workers),
         fold_models=e.fold_models,
         windows=config.features.windows,
+        validation_by=e.validation.by,
+        hold_out=None if e.validation.hold_out is None else tuple(e.validation.hold_out),
     )
     return Evaluator(signals, config.catalog(), settings, indices=indices)
+
+
+def validation_tires(evaluator: Any, pareto: pd.DataFrame, baselines: pd.DataFrame) -> pd.DataFrame:
+    """Front sets and baselines × held-out tire: the validated error on each tire (``validation_tires.csv``).
+
+    Empty unless the validation block holds out whole tires.  Columns ``set``
+    (P1… or the baseline's name), ``kind`` (``front`` or ``baseline``), ``tire``,
+    ``n_conditions``, ``mre`` (%) with ``mre_lo``/``mre_hi`` and ``mre_<F>``
+    (``Evaluator.validation_by_tire``).
+    """
+    from .report.tables import short_names
+
+    if not getattr(evaluator, "held_out_tires", None):
+        return pd.DataFrame()
+    parts = []
+    for kind, frame, names in (
+        ("front", pareto, short_names(pareto) if len(pareto) else []),
+        ("baseline", baselines, list(baselines["name"]) if "name" in baselines.columns else []),
+    ):
+        if frame.empty or "config_key" not in frame.columns:
+            continue
+        for name, key in zip(names, frame["config_key"]):
+            if not isinstance(key, str) or not key or key == "empty":
+                continue
+            table = evaluator.validation_by_tire(robustness.set_from_key(key))
+            parts.append(table.assign(set=str(name), kind=kind))
+    if not parts:
+        return pd.DataFrame()
+    table = pd.concat(parts, ignore_index=True)
+    first = ["set", "kind", "tire", "n_conditions"]
+    return table.loc[:, first + [c for c in table.columns if c not in first]]
 
 
 def _pool_scheme(config: StudyConfig, closed_form: bool, stratified: bool = False) -> str:
@@ -353,9 +429,7 @@ def run_study(
         warnings.simplefilter("always", PlacementWarning)
         # The design runs feed both the feature indices and the 21-area map: simulate (or read) once.
         runs, sensitivity_text = sensitivity_runs(config)
-        indices = (
-            feature_indices(None, distributions, n_nodes=n_nodes, signals=runs, windows=config.features.windows) if config.sensitivity.selection == "mdrm" else None
-        )
+        indices = study_indices(config, runs)
         smap = sensitivity_map(None, distributions, statistic=config.sensitivity.statistic, n_nodes=n_nodes, signals=_map_geometry(runs))
     n_sens_warnings = sum(1 for w in caught if issubclass(w.category, PlacementWarning))
     timings["sensitivity"] = time.perf_counter() - t
@@ -394,6 +468,10 @@ def run_study(
             "n_bootstrap": int(config.evaluation.n_bootstrap),
             "confidence": float(config.evaluation.confidence),
         }
+        if getattr(evaluator, "held_out_tires", None):
+            # Whole tires held out: the summary names them (placement.folds.tire_block).
+            held = evaluator.signals.tires[evaluator.validation]
+            validation["held_out_tires"] = {t: int((held == t).sum()) for t in evaluator.held_out_tires}
 
     if stored is None:
         # Every passage the space can reach, measured and extracted ahead on every core
@@ -493,6 +571,9 @@ def run_study(
             # The robustness columns refit the front's and the baselines' sets (fallbacks, tire variants).
             tables.pareto, tables.baselines, facts["robustness"] = robustness.annotate_front_and_baselines(config, evaluator, tables.pareto, tables.baselines, log=say)
             tables.baselines = remark_dominance(tables.baselines, tables.pareto, objectives=config.metric_names())
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PlacementWarning)
+                facts["validation_tires"] = validation_tires(evaluator, tables.pareto, tables.baselines)
             reports = write_reports(data, out, tables=tables, timings=timings, started=t_start, debug=debug, early=early, front=front)
         say(f"reports: {len(reports.files)} files in {out} ({time.perf_counter() - t:.1f} s)")
         return StudyResult(

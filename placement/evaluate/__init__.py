@@ -108,7 +108,7 @@ How fast the inner loop is, and the commands that measure it:
 
 from ..paper import PAPER_FEATURE_KINDS, PAPER_MODELS, PAPER_TABLE5_MRE_PCT  # noqa: F401 - re-exported for callers of the inner loop
 from .evaluator import EvaluationResult, Evaluator
-from .selection import feature_indices
+from .selection import feature_indices, pooled_indices
 from .settings import FOLD_MODELS, EvaluatorSettings
 
 __all__ = [
@@ -117,4 +117,5 @@ __all__ = [
     "EvaluationResult",
     "Evaluator",
     "feature_indices",
+    "pooled_indices",
 ]

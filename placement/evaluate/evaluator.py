@@ -22,15 +22,15 @@ from threadpoolctl import ThreadpoolController
 
 # Warning classes every result counts, zero where none was seen (the report's columns).
 from ..columns import WARNING_CLASSES as _WARNING_CLASSES
-from ..data import Signals
+from ..data import Signals, tire_groups
 from ..designs import splits as make_splits
 from ..designs import validation_block
 from ..errors import ConfigError, DataError
-from ..folds import check_validation, checked_splits
+from ..folds import check_validation, checked_splits, group_splits, tire_block
 from ..estimator import RBFNetworkRegressor
 from ..sensors import SensorCatalog, SensorSet, default_catalog
 from .measured import MeasuredFeatures
-from .scoring import PoolScorer
+from .scoring import PoolScorer, memo
 from .selection import FeatureSelector
 from .settings import EvaluatorSettings
 from .validation import BlockValidation
@@ -151,19 +151,28 @@ class Evaluator:
             row, col = np.argwhere(bad)[0]
             raise DataError(f"Evaluator: force {s.targets[col]} is missing or not finite at condition row {row}")
         self._y = forces
-        self._pool, self._val = validation_block(len(signals), s.validation_fraction, seed=self._validation_seed())
+        #: Each condition's tire when the validation block and the folds hold out whole tires, else None.
+        self.tire_groups = self._tire_groups()
+        if self.tire_groups is not None:
+            self._pool, self._val = tire_block(self.tire_groups, s.validation_fraction, seed=self._validation_seed(), hold_out=s.hold_out)
+        else:
+            self._pool, self._val = validation_block(len(signals), s.validation_fraction, seed=self._validation_seed())
+        pool_groups = None if self.tire_groups is None else self.tire_groups[self._pool]
         n = self._pool.size
         if n < 2:  # before the fold count, which needs 2 conditions at least
             raise ConfigError(f"evaluation.validation_fraction: leaves {n} condition(s) of {len(signals)} to search on; add conditions (at least 2 in the pool) or lower it")
         if s.split == "kfold" and s.n_folds > n:
             raise ConfigError(f"evaluation.n_folds: {s.n_folds} folds for {n} conditions in the search pool; use at most {n}")
         # Splits index the search pool only: the validation block never reaches a fit.
-        raw = make_splits(n, kind=s.split, test_fraction=s.test_fraction, n_repeats=s.n_repeats, n_folds=s.n_folds, seed=s.seed)
+        if pool_groups is not None:
+            raw = group_splits(pool_groups, kind=s.split, n_folds=s.n_folds, n_repeats=s.n_repeats, test_fraction=s.test_fraction, seed=s.seed)
+        else:
+            raw = make_splits(n, kind=s.split, test_fraction=s.test_fraction, n_repeats=s.n_repeats, n_folds=s.n_folds, seed=s.seed)
         # Every fold and the validation block must score every target (placement.folds): the
         # seed's plain folds are kept where they do, else stratified on |F|, else refused.
         raw, self.stratified_folds = checked_splits(
             self._y[self._pool], raw, targets=s.targets, kind=s.split, n_folds=s.n_folds,
-            n_repeats=s.n_repeats, test_fraction=s.test_fraction, seed=s.seed, threshold=s.mre_threshold,
+            n_repeats=s.n_repeats, test_fraction=s.test_fraction, seed=s.seed, threshold=s.mre_threshold, groups=pool_groups,
         )
         check_validation(self._y[self._pool], self._y[self._val], targets=s.targets, threshold=s.mre_threshold)
         self._splits = [(self._pool[train], self._pool[test]) for train, test in raw]
@@ -181,6 +190,23 @@ class Evaluator:
             self._blas = ThreadpoolController()  # inspecting the loaded libraries once; limit() is then cheap
 
     # ----------------------------------------------------------------- set-up
+    def _tire_groups(self) -> np.ndarray | None:
+        """The tire labels the split groups by (``settings.validation_by``), else None."""
+        s = self.settings
+        groups = tire_groups(self.signals)
+        if s.validation_by == "condition":
+            return None
+        if groups is None and (s.validation_by == "tire" or s.hold_out is not None):
+            tires = self.signals.tires
+            if tires is not None and len(np.unique(tires)) == len(tires) > 1:
+                return None  # every condition its own tire (the simulated line): the condition split is that split
+            n = 0 if tires is None else len(np.unique(tires))
+            raise ConfigError(
+                f"evaluation.validation.by: tire needs several tires, and the data has {max(n, 1)}; list one dataset file per tire "
+                "in data.path (data.path: [tire_a.npz, tire_b.npz, ...]) or use by: condition"
+            )
+        return groups
+
     def _validation_seed(self) -> int:
         """Seed of the pool/validation split and the validation noise (its own stream)."""
         s = self.settings
@@ -218,6 +244,39 @@ class Evaluator:
     def validation(self) -> np.ndarray:
         """Row indices of the validation block (empty without one)."""
         return self._val.copy()
+
+    @property
+    def held_out_tires(self) -> list[str]:
+        """The tires of the validation block, in data order (empty unless it holds out whole tires)."""
+        if self.tire_groups is None:
+            return []
+        return list(dict.fromkeys(self.tire_groups[self._val].tolist()))
+
+    def validation_by_tire(self, sensor_set: SensorSet) -> pd.DataFrame:
+        """The set's validated error on each held-out tire (the fits of ``mre_validation``).
+
+        Returns
+        -------
+        DataFrame
+            One row per held-out tire: ``tire``, ``n_conditions``, ``mre`` (%, mean
+            over targets) with ``mre_lo``/``mre_hi`` (the validation block's
+            bootstrap resamples restricted to that tire's conditions), and
+            ``mre_<F>`` (%); empty unless the block holds out whole tires.
+        """
+        columns = ["tire", "n_conditions", "mre", "mre_lo", "mre_hi", *[f"mre_{t}" for t in self.settings.targets]]
+        if self.tire_groups is None or not self._val.size:
+            return pd.DataFrame(columns=columns)
+        result = self.evaluate(sensor_set)
+        names, tags, X, _ = self._measured.gather(self._measured.check(sensor_set))
+        column = {name: i for i, name in enumerate(names)}
+        rels = []
+        with self._blas_limit():
+            for j, t in enumerate(self.settings.targets):
+                chosen = np.array([column[name] for name in result.features[t]], dtype=np.intp)
+                fit_key = (t, tuple(tags[i] for i in chosen))
+                (_, rel), _ = memo(self._validation.validated, fit_key, lambda c: self._validation.validate_target(X, chosen, j, c, fit_key[1]))
+                rels.append(rel)
+        return self._validation.per_group(np.column_stack(rels), self.tire_groups[self._val], columns)
 
     @property
     def closed_form(self) -> bool:

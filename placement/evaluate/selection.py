@@ -129,6 +129,34 @@ class FeatureSelector:
         return chosen, fallback
 
 
+def pooled_indices(frames: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
+    """Several tires' first-order indices, averaged over the tires: one index table.
+
+    Each tire's indices come from its own MDRM runs (:func:`feature_indices`);
+    the pooled index of a feature and input is their arithmetic mean over the
+    tires where it is defined (NaN only where it is undefined on every tire), so
+    each tire weighs the same whatever its spread.  Averaging indices, not runs:
+    MDRM's quadrature needs each tire's runs on the same nodes, and a feature's
+    share of variance is a property of one tire's response.
+
+    Parameters
+    ----------
+    frames : mapping of str to DataFrame
+        Per tire label, :func:`feature_indices` (features × inputs).
+
+    Returns
+    -------
+    DataFrame
+        Features in the first tire's order (then any the others add), inputs as columns.
+    """
+    tables = list(frames.values())
+    if len(tables) == 1:
+        return tables[0]
+    order = list(dict.fromkeys(name for t in tables for name in t.index))
+    stacked = pd.concat(tables, keys=list(frames), names=["tire", "feature"])
+    return stacked.groupby(level="feature", sort=False).mean().reindex(order)
+
+
 def feature_indices(
     model: Any,
     inputs: Mapping[str, Any],

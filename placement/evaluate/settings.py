@@ -107,6 +107,15 @@ class EvaluatorSettings:
         estimate (default), the rated contact length, or the simulator's true one
         (``"oracle"``: the car does not know it; for comparison only).  Use the
         same for :func:`feature_indices`.
+    validation_by : {"tire", "condition"} or None
+        What the validation block and the pool's splits hold out when the signals
+        label several tires (``Signals.tires``): whole tires, or conditions.  None
+        (default): ``tire`` when there are several tires, else ``condition``;
+        signals without labels, or with every condition on its own tire, always
+        take the condition split (the same draws as before tires existed).
+    hold_out : tuple of str, optional
+        With ``validation_by="tire"``: the tires of the validation block, instead
+        of a seeded ``validation_fraction`` of the tires.
     """
 
     targets: tuple[str, ...] = ("Fx", "Fy")
@@ -131,6 +140,8 @@ class EvaluatorSettings:
     n_bootstrap: int = 2000
     confidence: float = 0.95
     windows: str = "estimated"
+    validation_by: str | None = None
+    hold_out: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         targets = (self.targets,) if isinstance(self.targets, str) else tuple(self.targets)
@@ -155,6 +166,10 @@ class EvaluatorSettings:
                 raise ConfigError(f"evaluator.{name}: expected an integer >= {minimum}, got {value!r}")
         if self.windows not in WINDOW_MODES:
             raise ConfigError(f"evaluator.windows: unknown {self.windows!r}; use one of {list(WINDOW_MODES)} ('estimated' is measurable)")
+        if self.validation_by not in (None, "tire", "condition"):
+            raise ConfigError(f"evaluation.validation.by: unknown {self.validation_by!r}; use 'tire' or 'condition'")
+        if self.hold_out is not None:
+            object.__setattr__(self, "hold_out", (self.hold_out,) if isinstance(self.hold_out, str) else tuple(str(t) for t in self.hold_out))
         if self.fold_models not in FOLD_MODELS:
             raise ConfigError(f"evaluation.fold_models: unknown {self.fold_models!r}; use one of {list(FOLD_MODELS)}")
         if self.split not in ("holdout", "kfold"):

@@ -174,6 +174,45 @@ class BlockValidation:
         metrics["mre_validation_hi"] = boot.mean_hi
         metrics["n_imputed_validation"] = imputed
 
+    def per_group(self, rel: np.ndarray, groups: np.ndarray, columns: list[str]) -> pd.DataFrame:
+        """The validated MRE per group of validation conditions (a held-out tire), with its interval.
+
+        Parameters
+        ----------
+        rel : ndarray, shape (n_validation, n_targets)
+            Relative errors (%, NaN where not counted), as :meth:`validate_target` gives them.
+        groups : ndarray of str, shape (n_validation,)
+            Each validation condition's tire.
+        columns : list of str
+            The frame's columns (``tire, n_conditions, mre, mre_lo, mre_hi, mre_<F>…``).
+
+        Notes
+        -----
+        The interval reuses the block's bootstrap counts on that tire's conditions
+        only: each resample's ratio estimator over them is a resample of the tire's
+        own conditions (their count varies as a multinomial's margin does), so no
+        new stream is drawn and every set sees the same resamples.
+        """
+        rows = []
+        for tire in dict.fromkeys(groups.tolist()):
+            mask = groups == tire
+            r = rel[mask]
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # a target without a counted condition: NaN
+                per_target = np.nanmean(r, axis=0)
+            boot = bootstrap_mre(r, self.boot[:, mask], level=self.settings.confidence)
+            rows.append(
+                {
+                    "tire": tire,
+                    "n_conditions": int(mask.sum()),
+                    "mre": float(np.mean(per_target)),
+                    "mre_lo": float(boot.mean_lo),
+                    "mre_hi": float(boot.mean_hi),
+                    **{f"mre_{t}": float(v) for t, v in zip(self.settings.targets, per_target)},
+                }
+            )
+        return pd.DataFrame(rows, columns=columns)
+
     def score_on(
         self,
         features: dict[str, tuple[str, ...]],

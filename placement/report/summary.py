@@ -819,6 +819,7 @@ def summary_markdown(
     if description:
         lines += [description.strip(), ""]
     lines += [*_source_lines(facts, validated), "", NOTATION, ""]
+    lines += tire_lines(facts)
 
     lines += ["## The front: the best sets for their cost", ""]
     if front.empty:
@@ -860,6 +861,35 @@ def summary_markdown(
         lines += ["Open the study in the browser:", "", "```", dashboard, "```", ""]
     lines += _diagnostics(trials, front, facts)
     return "\n".join(lines)
+
+
+def tire_lines(facts: Mapping[str, Any]) -> list[str]:
+    """Which tires the validation block held out, and each front set's and baseline's error on each.
+
+    Reads ``facts["validation"]["held_out_tires"]`` (``{tire: conditions}``) and
+    ``facts["validation_tires"]`` (``validation_tires.csv``); nothing without them.
+    """
+    val = facts.get("validation")
+    held = val.get("held_out_tires") if isinstance(val, Mapping) else None
+    if not held:
+        return []
+    names = ", ".join(f"{t} ({n} conditions)" for t, n in held.items())
+    lines = [
+        "## Validated on tires the estimator never saw",
+        "",
+        f"The validation block holds out whole tires: validated on tires {names}, which the estimator never saw; "
+        "the search pool's folds keep every tire whole too, so the search optimised what a new tire gets. "
+        "`mre_validation` above is pooled over these conditions; per tire (validation_tires.csv, [lo–hi] a bootstrap "
+        "interval over that tire's conditions):",
+        "",
+    ]
+    table = facts.get("validation_tires")
+    if isinstance(table, pd.DataFrame) and len(table):
+        lines += ["| set | tire | mre % | [lo–hi] |", "|---|---|---|---|"]
+        for row in table.itertuples(index=False):
+            lines.append(f"| {row.set} | {row.tire} | {row.mre:.2f} | [{row.mre_lo:.2f}–{row.mre_hi:.2f}] |")
+        lines.append("")
+    return lines
 
 
 def write_summary(path: str | os.PathLike, text: str) -> Path:

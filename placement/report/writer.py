@@ -202,6 +202,9 @@ def write_reports(
             tmp / "features.csv", index=False
         )
         write_sensitivity_csv(data.smap, tmp / "sensitivity.csv")
+        by_tire = data.facts.get("validation_tires")
+        if isinstance(by_tire, pd.DataFrame) and len(by_tire):
+            by_tire.to_csv(tmp / "validation_tires.csv", index=False, float_format="%.6g")  # whole tires held out
         (tmp / "study.yaml").write_text(
             "# The study as run, every default filled in (placement.config).\n" + yaml.safe_dump(_masked_dump(config), sort_keys=False, allow_unicode=True),
             encoding="utf-8",
