@@ -63,6 +63,12 @@ def config_fingerprint(config: StudyConfig, space: SearchSpace) -> str:
             "robustness": True,
         }
     )
+    # Keys added with several tires of one's own, left out at their defaults so that a
+    # study stored before them keeps its fingerprint (and resumes).
+    if relevant["evaluation"].get("validation") == {"by": None, "hold_out": None}:
+        del relevant["evaluation"]["validation"]
+    if relevant["sensitivity"].get("tire", 0) is None:
+        del relevant["sensitivity"]["tire"]
     text = json.dumps({"config": relevant, "space": space.signature()}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
