@@ -130,8 +130,9 @@ def tire_block(groups: np.ndarray, fraction: float, *, seed: int, hold_out: Sequ
 def group_splits(groups: np.ndarray, *, kind: str, n_folds: int, n_repeats: int, test_fraction: float, seed: int) -> list[Split]:
     """The pool's (train, test) splits, every tire wholly on one side.
 
-    ``kfold``: per repeat, scikit-learn ``GroupKFold(shuffle=True)`` (tires in a
-    seeded order, folds balanced by condition count); ``holdout``:
+    ``kfold``: per repeat, scikit-learn ``GroupKFold(shuffle=True)`` (the tires in
+    a seeded order, cut into ``n_folds`` near-equal numbers of tires; the
+    deterministic size-balanced ``GroupKFold`` would repeat itself); ``holdout``:
     ``GroupShuffleSplit`` with ``test_fraction`` of the tires.  Seeds come from
     ``seed`` (the evaluation stream), one per repeat.
 

@@ -472,6 +472,7 @@ def run_study(
             # Whole tires held out: the summary names them (placement.folds.tire_block).
             held = evaluator.signals.tires[evaluator.validation]
             validation["held_out_tires"] = {t: int((held == t).sum()) for t in evaluator.held_out_tires}
+            validation["scheme"] += ", every tire wholly in one fold"
 
     if stored is None:
         # Every passage the space can reach, measured and extracted ahead on every core

@@ -293,3 +293,22 @@ def test_cli_refuses_hold_out_of_an_unknown_tire_and_writes_nothing(tmp_path, ti
         assert run_main([str(study)]) == 2
     assert "evaluation.validation.hold_out: unknown tire 'nope'" in err.getvalue()
     assert not (tmp_path / "res").exists()
+
+
+def test_stratified_fallback_keeps_every_tire_whole():
+    from placement.folds import checked_splits, scored_counts
+
+    # Fx is large on two of ten tires only: a fold of tires may miss both
+    groups = np.repeat(np.array([f"t{i}" for i in range(10)]), 3)
+    y = np.column_stack([np.where(np.isin(groups, ["t0", "t1"]), 1000.0, 1.0), np.linspace(100, 1000, 30)])
+    kw = dict(targets=("Fx", "Fy"), kind="kfold", n_folds=2, n_repeats=1, test_fraction=0.2, threshold=0.05)
+    for seed in range(50):
+        raw = group_splits(groups, kind="kfold", n_folds=2, n_repeats=1, test_fraction=0.2, seed=seed)
+        if scored_counts(y, raw, 0.05).min() == 0:
+            break
+    else:
+        pytest.skip("no seed gave a fold without a scored condition")
+    out, stratified = checked_splits(y, raw, seed=seed, groups=groups, **kw)
+    assert stratified and scored_counts(y, out, 0.05).min() >= 1
+    for train, test in out:
+        assert not set(groups[train]) & set(groups[test])
