@@ -536,7 +536,7 @@ def load_datasets(paths: str | os.PathLike | Iterable[str | os.PathLike]) -> Sig
         return load_dataset(paths)
     files = [Path(p) for p in paths]
     if not files:
-        raise DataError("data.path: an empty list; give one dataset file per tire")
+        raise DataError("no dataset files given (an empty list); give one dataset file per tire")
     stems = [f.stem for f in files]
     for i, stem in enumerate(stems):
         if stem in stems[:i]:

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from placement.data import Signals, default_file_mode, load_dataset, read_long_csv
+from placement.data import Signals, concat, default_file_mode, load_dataset, load_datasets, read_long_csv, tire_groups
 from placement.errors import DataError
 from placement.importing import RatedValueWarning
 from placement.names import CONDITION_COLUMNS, DERIVED_COLUMNS, NOMINAL_ROLLING_RADIUS_M, POSITIONS, RATED_CONDITIONS, RESPONSES
@@ -78,6 +78,36 @@ def test_subset_keeps_rows_in_order() -> None:
     assert list(sub.forces["Fx"]) == [s.forces["Fx"][3], s.forces["Fx"][1]]
     mask = np.array([True, False, True, False, False])
     assert len(s.subset(mask)) == 2
+
+
+def test_concat_stacks_tires_in_order_with_their_labels() -> None:
+    a, b = make_signals(n=3, seed=1), make_signals(n=2, seed=2, dtype=np.float32)
+    both = concat([("tire_a", a), ("tire_b", b)])
+    assert len(both) == 5 and list(both.tires) == ["tire_a"] * 3 + ["tire_b"] * 2
+    np.testing.assert_array_equal(both.values[3:], b.values.astype(np.float64))
+    assert list(both.forces["Fx"]) == list(a.forces["Fx"]) + list(b.forces["Fx"])
+    assert set(both.meta["tires"]) == {"tire_a", "tire_b"}
+    np.testing.assert_array_equal(tire_groups(both), both.tires)
+    assert tire_groups(a) is None
+    with pytest.raises(DataError, match=r"^tire_b has a 32-angle grid, tire_a 16;"):
+        concat([("tire_a", a), ("tire_b", make_signals(n=2, n_samples=32))])
+    fewer = make_signals(n=2, responses=RESPONSES[:3])
+    with pytest.raises(DataError, match=r"^tire_b lacks responses .* that tire_a has;"):
+        concat([("tire_a", a), ("tire_b", fewer)])
+    with pytest.raises(DataError, match="no datasets"):
+        concat([])
+
+
+def test_load_datasets_labels_by_file_stem(tmp_path: Path) -> None:
+    paths = [make_signals(n=2, seed=i).save(tmp_path / f"t{i}.npz") for i in range(3)]
+    both = load_datasets(paths)
+    assert list(both.tires) == ["t0", "t0", "t1", "t1", "t2", "t2"]
+    shifted = make_signals(n=2)
+    import dataclasses
+
+    moved = dataclasses.replace(shifted, angle=shifted.angle + 0.01).save(tmp_path / "t9.npz")
+    with pytest.raises(DataError, match=r"^t9.npz has other angles than t0.npz"):
+        load_datasets([paths[0], moved])
 
 
 def test_long_view_matches_values() -> None:

@@ -879,8 +879,9 @@ def tire_lines(facts: Mapping[str, Any]) -> list[str]:
         "",
         f"The validation block holds out whole tires: validated on tires {names}, which the estimator never saw; "
         "the search pool's folds keep every tire whole too, so the search optimised what a new tire gets. "
-        "`mre_validation` above is pooled over these conditions; per tire (validation_tires.csv, [lo–hi] a bootstrap "
-        "interval over that tire's conditions):",
+        "`mre_validation` in the tables below is pooled over these conditions. Its interval covers which conditions "
+        f"were drawn, not which tires: the tire-to-tire spread is seen only through the {len(held)} held-out tire(s) "
+        "below. Per tire (validation_tires.csv, [lo–hi] a bootstrap interval over that tire's conditions):",
         "",
     ]
     table = facts.get("validation_tires")
