@@ -1267,6 +1267,15 @@ def _check_tire_split(config: StudyConfig, signals: Any) -> None:
             raise ConfigError(f"evaluation.validation.hold_out: unknown tire {_preview(unknown[0])}; the tires are {labels}")
         if len(set(v.hold_out)) >= len(labels):
             raise ConfigError(f"evaluation.validation.hold_out: holds out every tire ({labels}); leave at least one to search on")
+    e = config.evaluation
+    if groups is not None and v.by != "condition" and e.split == "kfold":
+        # The block's tire count is known before the draw (placement.folds.tire_block): refuse here, costing nothing.
+        n_val = len(set(v.hold_out)) if v.hold_out else 0 if e.validation_fraction == 0 else min(max(1, round(e.validation_fraction * len(labels))), len(labels) - 1)
+        if e.n_folds > len(labels) - n_val:
+            raise ConfigError(
+                f"evaluation.n_folds: {e.n_folds} folds for {len(labels) - n_val} tires in the search pool (a fold holds out whole tires); "
+                f"use n_folds: {len(labels) - n_val} or fewer, add tires, or use evaluation.validation.by: condition"
+            )
 
 
 def sensitivity_paths(config: StudyConfig) -> list[str]:

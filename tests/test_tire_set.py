@@ -312,3 +312,9 @@ def test_stratified_fallback_keeps_every_tire_whole():
     assert stratified and scored_counts(y, out, 0.05).min() >= 1
     for train, test in out:
         assert not set(groups[train]) & set(groups[test])
+
+
+def test_study_file_with_more_folds_than_pool_tires_refused(tire_files):
+    with pytest.raises(ConfigError, match=r"^evaluation.n_folds: 5 folds for 2 tires in the search pool .*use n_folds: 2 or fewer"):
+        parse_config(_raw(tire_files.values(), n_folds=5))
+    parse_config(_raw(tire_files.values(), n_folds=5, validation={"by": "condition"}))
