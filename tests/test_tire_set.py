@@ -27,7 +27,6 @@ from placement.errors import ConfigError, DataError, PlacementWarning
 from placement.evaluate import Evaluator, EvaluatorSettings, pooled_indices
 from placement.folds import group_splits, tire_block
 from placement.run import main as run_main
-from placement.tire import TireModel
 from placement.tire.variants import variant_model
 
 N_SAMPLES = 128
