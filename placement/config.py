@@ -59,7 +59,8 @@ from .names import CONDITION_COLUMNS, FORCES, POSITIONS, RESPONSES
 from .sensitivity import LogNormal, Normal, Uniform, design, match_design_runs
 from .sensors import Placement, SensorCatalog, SensorSet, SensorType, default_catalog
 from .power import DEFAULT_BITS_PER_FEATURE, DEFAULT_HARVEST_UW, harvest_curve_problem, harvest_speed_kmh, placement_power_uW, radio_kbps
-from .tire import TireModel
+from .tire import PER_CONDITION_KEYS, Disturbances, TireLine, TireModel
+from .tire.line import LINE_SPREAD
 from .tire.variants import CONDITION_KEYS, DEFAULT_SPREAD, Tolerance, variant_model
 
 __all__ = [
@@ -228,6 +229,23 @@ class DataConfig(_Model):
     design: DesignConfig = DesignConfig()
     n_samples: int = Field(512, ge=64)
     path: str | None = None
+    # Forward reference: the tolerance schema is defined with the robustness section below.
+    tires: "TiresSpec | None" = None
+
+    def tire_line(self) -> "tuple[TireLine, Disturbances] | None":
+        """The line and disturbances every training condition is simulated with; None for the one nominal tire.
+
+        A study file without ``data.tires`` gets the default line for ``source: model``
+        and the nominal tire for ``source: dataset`` (the data is what it is).
+        """
+        tires = self.tires if self.tires is not None else ("nominal" if self.source == "dataset" else TiresConfig())
+        return None if tires == "nominal" else tires.build()
+
+    @property
+    def n_revolutions(self) -> int:
+        """Passages averaged into one measured curve (1 for the nominal tire: today's single passage)."""
+        line = self.tire_line()
+        return 1 if line is None else int(line[1].n_revolutions)
 
 
 # ---------------------------------------------------------------------- sensitivity
@@ -634,6 +652,79 @@ class RobustnessConfig(_Model):
             k: Tolerance("uniform", v.low, v.high) if isinstance(v, UniformTolerance) else Tolerance("normal", sd=v.sd)
             for k, v in self.spread.items()
         }
+
+
+def _default_line_spread() -> dict[str, Any]:
+    return {k: UniformTolerance(distribution="uniform", low=t.low, high=t.high) if t.distribution == "uniform" else NormalTolerance(distribution="normal", sd=t.sd) for k, t in LINE_SPREAD.items()}
+
+
+def _range_of(name: str, low: float, high: float) -> Callable[[list[float]], list[float]]:
+    def check(value: list[float]) -> list[float]:
+        if len(value) != 2 or not all(math.isfinite(v) for v in value) or not low <= value[0] <= value[1] <= high:
+            raise ValueError(f"must be a [low, high] pair with {low:g} <= low <= high <= {high:g}, got {_preview(value)}")
+        return value
+
+    return check
+
+
+class DisturbanceSwitches(_Model):
+    """Which of the road's, the tread's and the sensor's disturbances are on (``placement.tire.Disturbances``)."""
+
+    pitch: bool = True
+    road: bool = True
+    scatter: bool = True
+    mounting: bool = True
+    gain: bool = True
+    offset: bool = True
+    thermal: bool = True
+
+
+class TiresConfig(_Model):
+    """``data.tires``: the tire line every training condition is drawn from, one tire per condition.
+
+    See docs/study-file.md; the magnitudes are docs/physics.md's.
+    """
+
+    spread: dict[str, ToleranceSpec] = Field(default_factory=_default_line_spread)
+    wear: Annotated[list[float], AfterValidator(_range_of("wear", 0.0, 1.0))] = Field(default_factory=lambda: [0.0, 1.0])
+    temperature_C: Annotated[list[float], AfterValidator(_range_of("temperature_C", -40.0, 120.0))] = Field(default_factory=lambda: [10.0, 60.0])
+    leak: Annotated[list[float], AfterValidator(_range_of("leak", -0.5, 0.5))] = Field(default_factory=lambda: [-0.05, 0.0])
+    tpms_error_kPa: float = Field(7.0, ge=0.0, le=50.0)
+    disturbances: DisturbanceSwitches = DisturbanceSwitches()
+    n_revolutions: int = Field(8, ge=1, le=1000)
+
+    @field_validator("spread")
+    @classmethod
+    def _line_parameters(cls, value: dict[str, Any]) -> dict[str, Any]:
+        for k, spec in value.items():
+            if k == "pressure_MPa":
+                raise ValueError("pressure_MPa: inflation is data.tires.leak (and the gas law), not a spread key; remove it")
+            if k not in PER_CONDITION_KEYS:
+                raise ValueError(f"unknown tire parameter {_preview(k)}; {_closest(k, PER_CONDITION_KEYS)}")
+            if isinstance(spec, UniformTolerance) and spec.high < spec.low:
+                raise ValueError(f"{_key(k)}: high must be >= low, got low={spec.low}, high={spec.high}")
+        return value
+
+    def build(self) -> "tuple[TireLine, Disturbances]":
+        """The :class:`~placement.tire.TireLine` and :class:`~placement.tire.Disturbances` these settings give."""
+        spread = {k: Tolerance("uniform", v.low, v.high) if isinstance(v, UniformTolerance) else Tolerance("normal", sd=v.sd) for k, v in self.spread.items()}
+        line = TireLine(spread=spread, wear=tuple(self.wear), temperature_C=tuple(self.temperature_C), leak=tuple(self.leak), tpms_error_kPa=self.tpms_error_kPa)
+        return line, Disturbances(n_revolutions=self.n_revolutions, **self.disturbances.model_dump())
+
+
+def _tires_form(value: Any) -> str | None:
+    if isinstance(value, str):
+        return "nominal"
+    return "line" if isinstance(value, (Mapping, TiresConfig)) else None
+
+
+TiresSpec = _tagged(
+    "tires_form",
+    {"nominal": Literal["nominal"], "line": TiresConfig},
+    _tires_form,
+    "must be 'nominal' or a mapping of the line's keys",
+    "nominal, or {wear: [0, 1], n_revolutions: 8}",
+)
 
 
 class ReportConfig(_Model):
@@ -1178,6 +1269,8 @@ def _check_estimator(params: Mapping[str, Any]) -> None:
 def _check_data(config: StudyConfig) -> None:
     data = config.data
     if data.source == "dataset":
+        if data.tires is not None and data.tires != "nominal":
+            raise ConfigError("data.tires: a dataset's tires are what was measured, so only 'nominal' (or no key) fits source: dataset; remove data.tires")
         if not data.path:
             raise ConfigError("data.path: required when data.source is 'dataset'; give the .npz file written by Signals.save()")
         if "name" in data.model_fields_set or data.design.options:
@@ -1215,6 +1308,10 @@ def _check_data(config: StudyConfig) -> None:
     else:
         if data.path is not None:
             raise ConfigError("data.path: only used when data.source is 'dataset', got a path with source 'model'; set source: dataset or remove path")
+        try:
+            data.tire_line()
+        except ConfigError as exc:
+            raise ConfigError(_clip(f"data.tires: {str(exc).split(': ', 1)[-1]}")) from None
         try:
             make_design(data.design.name, **data.design.options)
         except ConfigError as exc:

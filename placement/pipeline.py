@@ -38,7 +38,7 @@ from .search import WorkerOptions
 from .seeds import study_seeds
 from .sensitivity import design, match_design_runs, sensitivity_map, simulate_design
 from .storage import StorageSpec, resolve
-from .tire import TireModel
+from .tire import TireModel, simulate_line
 
 __all__ = ["StudyResult", "load_data", "build_evaluator", "run_study", "REPORT_FILES"]
 
@@ -92,6 +92,7 @@ class StudyResult:
     timings: dict[str, float]
     n_new: int
     notes: list[str] = field(default_factory=list)
+    population: str = ""
 
 
 def _model() -> Any:
@@ -104,8 +105,31 @@ def load_data(config: StudyConfig) -> tuple[Any, str]:
         signals = load_dataset(config.data.path)  # type: ignore[arg-type]
         return signals, f"dataset {Path(str(config.data.path)).name}, {len(signals)} conditions"
     conditions = study_design(config)
-    signals = _model().simulate(conditions, n_samples=config.data.n_samples)
-    return signals, f"embedded tire model, design '{config.data.design.name}' with {len(signals)} conditions"
+    line = config.data.tire_line()
+    if line is None:
+        signals = _model().simulate(conditions, n_samples=config.data.n_samples)
+        return signals, f"embedded tire model, design '{config.data.design.name}' with {len(signals)} conditions on the one nominal tire"
+    # Each condition on its own tire of the line: the validation block's tires are, by construction, tires the pool never saw.
+    rng = np.random.default_rng(study_seeds(config.seed)["tire_line"])
+    signals = simulate_line(conditions, *line, rng=rng, n_samples=config.data.n_samples, model=_model())
+    return signals, f"embedded tire model, design '{config.data.design.name}' with {len(signals)} conditions, each on its own tire of the line"
+
+
+def population_text(config: StudyConfig, n_validation: int) -> str:
+    """Which tires the study's numbers describe, in one line (summary.md, the command line, the dashboard)."""
+    line = config.data.tire_line()
+    if config.data.source == "dataset":
+        return f"the dataset's own tires; validated on {n_validation} conditions the search never saw"
+    if line is None:
+        return f"the one nominal tire (no tire-to-tire spread, no road or sensor disturbance): validated on {n_validation} conditions of that same tire"
+    tl, dist = line
+    spread = ", ".join(f"{k} {t.low:+.0%}..{t.high:+.0%}" if t.distribution == "uniform" else f"{k} sd {t.sd:.0%}" for k, t in tl.spread.items())
+    on = [k for k in dist._SWITCHES if getattr(dist, k)]
+    return (
+        f"the tire line (spread {spread or 'none'}; wear {tl.wear[0]:g}-{tl.wear[1]:g}, {tl.temperature_C[0]:g}-{tl.temperature_C[1]:g} °C, "
+        f"leak {tl.leak[0]:+.0%}..{tl.leak[1]:+.0%}; disturbances {', '.join(on) or 'off'}; mean of {dist.n_revolutions} revolutions): "
+        f"validated on {n_validation} tires the estimator never saw"
+    )
 
 
 def sensitivity_runs(config: StudyConfig) -> tuple[Any, str]:
@@ -177,6 +201,7 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
         threads=evaluation_threads(config, workers),
         fold_models=e.fold_models,
         windows=config.features.windows,
+        n_revolutions=config.data.n_revolutions,
     )
     return Evaluator(signals, config.catalog(), settings, indices=indices)
 
@@ -302,6 +327,9 @@ def run_study(
             "confidence": float(config.evaluation.confidence),
         }
 
+    population = population_text(config, int(evaluator.validation.size))
+    say(f"population: {population}")
+
     if stored is None:
         # Every passage the space can reach, measured and extracted ahead on every core
         # (the search would otherwise extract each on first use, in its main thread);
@@ -341,7 +369,7 @@ def run_study(
                         sparse=sparse,
                         fresh=fresh,
                         progress=progress,
-                        study_attrs={"data": data_text, "validation": validation},
+                        study_attrs={"data": data_text, "validation": validation, "population": population},
                     )
             except PlacementError:
                 # A storage that cannot be opened or a study that does not match: leave no
@@ -373,6 +401,7 @@ def run_study(
             "sensitivity_warnings": n_sens_warnings,
             "windows": config.features.windows,
             "data_source": config.data.source,
+            "population": population,
             "max_mre": config.search.max_mre,
             "threshold": config.sensitivity.threshold,
         }
@@ -412,4 +441,5 @@ def run_study(
             timings=timings,
             n_new=outcome.n_run,
             notes=outcome.notes + reports.notes,
+            population=population,
         )

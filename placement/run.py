@@ -117,6 +117,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return 130
     print(f"\nPareto front of {config.name} ({len(result.pareto)} configurations, {len(result.trials)} trials, {time.perf_counter() - t0:.0f} s):")
+    if result.population:
+        print(f"numbers for {result.population}")
     print(front_text(result.pareto, targets=config.targets))
     print(f"\nreports: {result.out_dir}/summary.md")
     if result.dashboard:

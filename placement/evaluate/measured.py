@@ -14,6 +14,8 @@ source of :meth:`placement.evaluate.Evaluator.with_signals`.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import warnings
 from collections import Counter
 from dataclasses import dataclass
@@ -145,6 +147,10 @@ class MeasuredFeatures:
             names, values = self._extract(clean, position, response, None, counts)
         else:
             sensor = self.catalog.type_of_response(response)
+            if self.settings.n_revolutions > 1:
+                # The curve is the mean of n passages: independent white noise averages to sd/√n.
+                shrink = 1.0 / math.sqrt(self.settings.n_revolutions)
+                sensor = dataclasses.replace(sensor, noise=sensor.noise * shrink, noise_rel_centripetal=sensor.noise_rel_centripetal * shrink)
             reading = np.empty(clean.shape, dtype=float)
             # The pool and the validation block draw their noise from separate streams,
             # so the validation readings are independent of everything the search saw.

@@ -107,6 +107,11 @@ class EvaluatorSettings:
         estimate (default), the rated contact length, or the simulator's true one
         (``"oracle"``: the car does not know it; for comparison only).  Use the
         same for :func:`feature_indices`.
+    n_revolutions : int
+        Passages averaged into each measured curve (``data.tires.n_revolutions``;
+        1 for the nominal tire).  The sensor's white noise on the averaged curve has
+        standard deviation ``sd / √n_revolutions``; with 1 the measurement is
+        today's exactly.
     """
 
     targets: tuple[str, ...] = ("Fx", "Fy")
@@ -131,6 +136,7 @@ class EvaluatorSettings:
     n_bootstrap: int = 2000
     confidence: float = 0.95
     windows: str = "estimated"
+    n_revolutions: int = 1
 
     def __post_init__(self) -> None:
         targets = (self.targets,) if isinstance(self.targets, str) else tuple(self.targets)
@@ -149,7 +155,7 @@ class EvaluatorSettings:
             raise ConfigError(f"evaluator.selection: unknown {self.selection!r}; use 'mdrm' or 'none'")
         if not (isinstance(self.threshold, (int, float)) and math.isfinite(self.threshold)):
             raise ConfigError(f"evaluator.threshold: expected a finite number (0.6 = moderate), got {self.threshold!r}")
-        for name, minimum in (("fallback_k", 1), ("n_repeats", 1), ("n_folds", 2), ("seed", 0)):
+        for name, minimum in (("fallback_k", 1), ("n_repeats", 1), ("n_folds", 2), ("seed", 0), ("n_revolutions", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
                 raise ConfigError(f"evaluator.{name}: expected an integer >= {minimum}, got {value!r}")
