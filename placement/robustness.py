@@ -69,6 +69,7 @@ from .fitting import available_cores, fork_map
 from .names import NOMINAL_ROLLING_RADIUS_M
 from .seeds import study_seeds
 from .sensors import Placement, SensorCatalog, SensorSet, default_catalog
+from .tire.line import Disturbances, TireLine, line_draws, simulate_line
 from .tire.variants import CONDITION_KEYS, DEFAULT_SPREAD, Tolerance, draw_variants, variant_model, variant_signals  # noqa: F401 - moved, re-exported
 
 __all__ = [
@@ -86,6 +87,11 @@ __all__ = [
     "variant_model",
     "variant_signals",
     "transfer",
+    "TRANSFER_WIDENING",
+    "LineVariant",
+    "widened_line",
+    "line_variants",
+    "line_variant_signals",
     "SearchExtras",
     "annotate",
     "annotate_front_and_baselines",
@@ -208,8 +214,13 @@ def update_hz(
     *,
     speed_kmh: float = 100.0,
     catalog: SensorCatalog | None = None,
+    n_revolutions: int = 1,
 ) -> float:
     """Estimates per second: the least count over the used placements times revolutions per second.
+
+    With ``n_revolutions`` passages averaged into one curve (``data.tires``), the
+    estimate is refreshed every ``n_revolutions / count`` revolutions; 1 (the
+    nominal tire) is one passage per estimate.
 
     Returns
     -------
@@ -219,22 +230,103 @@ def update_hz(
     used = used_placements(sensor_set, features, catalog)
     if not used:
         return math.nan
-    return min(p.count for p in used) * revolutions_per_s(speed_kmh)
+    return min(p.count for p in used) * revolutions_per_s(speed_kmh) / max(1, int(n_revolutions))
 
 
 # ---------------------------------------------------------------- tire variants
 
 
-def _variant_scores(evaluator: Any, sets: Mapping[str, SensorSet], deviations: Mapping[str, float], model: Any) -> list[float]:
+#: Factor on the training line's tire-to-tire tolerances and its leak for the transfer stress test.
+TRANSFER_WIDENING: float = 2.0
+
+
+@dataclass(frozen=True)
+class LineVariant:
+    """One transfer variant of a line study: fresh tires for the validation block's conditions.
+
+    Attributes
+    ----------
+    line : TireLine
+        The widened line (:func:`widened_line`) the tires are drawn from.
+    disturbances : Disturbances
+        Every disturbance on, the training curves' ``n_revolutions``.
+    seed : numpy.random.SeedSequence
+        This variant's child of the study's ``tire_variants`` stream.
+    """
+
+    line: TireLine
+    disturbances: Disturbances
+    seed: np.random.SeedSequence
+
+
+def widened_line(line: TireLine, factor: float = TRANSFER_WIDENING) -> TireLine:
+    """``line`` with its tire-to-tire tolerances and its leak range scaled by ``factor``.
+
+    Wear (0 new to 1 at the legal tread minimum) and temperature keep their ranges:
+    they are the tire's physical service states, already spanned by the training
+    line, and a wear beyond the legal minimum or a tire colder or hotter than the
+    road gives is not a tire the module is sold for.
+    """
+    f = float(factor)
+    spread = {k: Tolerance("uniform", t.low * f, t.high * f) if t.distribution != "normal" else Tolerance("normal", sd=t.sd * f) for k, t in line.spread.items()}
+    return dataclasses.replace(line, spread=spread, leak=(line.leak[0] * f, line.leak[1] * f))
+
+
+def line_variants(line: TireLine, n_revolutions: int, n: int, seed: int) -> list[LineVariant]:
+    """``n`` transfer variants of a line study: twice the spread, disturbances on, one child stream each."""
+    wide = widened_line(line)
+    dist = Disturbances(n_revolutions=int(n_revolutions))
+    return [LineVariant(wide, dist, child) for child in np.random.SeedSequence(int(seed)).spawn(int(n))]
+
+
+def line_variant_signals(signals: Any, rows: np.ndarray, variant: LineVariant, *, model: Any = None) -> Any:
+    """``signals`` with the conditions ``rows`` simulated again, each on a fresh tire of ``variant.line``.
+
+    The conditions are the stated ones (the TPMS reading of the training tire is not
+    carried over: the new tire has its own pressure and reading).  The other rows are
+    kept; ``tires`` gets the new labels at ``rows`` and ``meta["tire_line"]["draws"]``
+    their draws; ``meta["transfer_line"]`` holds the variant's settings and draws.
+    """
+    rows = np.asarray(rows, dtype=np.int64)
+    conditions = signals.conditions.iloc[rows].reset_index(drop=True).copy()
+    if signals.tires is not None and isinstance(signals.meta, dict) and "tire_line" in signals.meta:
+        conditions["pressure_MPa"] = line_draws(signals)["pressure_stated_MPa"].to_numpy(dtype=float)[rows]
+    sim = simulate_line(
+        conditions, variant.line, variant.disturbances, rng=np.random.default_rng(variant.seed), n_samples=signals.n_samples, model=model, dtype=signals.values.dtype
+    )
+    values = np.array(signals.values, copy=True)
+    values[rows] = sim.values
+    forces = signals.forces.copy()
+    forces.iloc[rows, :] = sim.forces.loc[:, list(forces.columns)].to_numpy()
+    derived = signals.derived.copy()
+    derived.iloc[rows, :] = sim.derived.loc[:, list(derived.columns)].to_numpy()
+    cond = signals.conditions.copy()
+    cond.iloc[rows, :] = sim.conditions.loc[:, list(cond.columns)].to_numpy()
+    tires = np.array(signals.tires if signals.tires is not None else [f"condition-{i}" for i in range(len(signals))], dtype=object)
+    tires[rows] = sim.tires
+    meta = dict(signals.meta)
+    new = sim.meta["tire_line"]
+    old = dict(meta.get("tire_line") or {})
+    old["draws"] = {**(old.get("draws") or {}), **new["draws"]}
+    meta["tire_line"] = old
+    meta["transfer_line"] = new
+    return dataclasses.replace(signals, values=values, forces=forces, derived=derived, conditions=cond, tires=tires.astype(str), meta=meta)
+
+
+def _variant_scores(evaluator: Any, sets: Mapping[str, SensorSet], variant: Any, model: Any) -> list[float]:
     """Every set's transfer MRE (%) on one variant: its validation block simulated, measured and scored."""
-    source = evaluator.with_signals(variant_signals(evaluator.signals, evaluator.validation, deviations, model=model))
+    if isinstance(variant, LineVariant):
+        signals = line_variant_signals(evaluator.signals, evaluator.validation, variant, model=model)
+    else:
+        signals = variant_signals(evaluator.signals, evaluator.validation, variant, model=model)
+    source = evaluator.with_signals(signals)
     return [_or_inf(evaluator.score_on(s, source)["mre"]) for s in sets.values()]
 
 
 def transfer(
     evaluator: Any,
     sensor_sets: Iterable[SensorSet],
-    variants: Sequence[Mapping[str, float]],
+    variants: Sequence[Mapping[str, float] | LineVariant],
     *,
     model: Any = None,
     processes: int = 1,
@@ -242,7 +334,8 @@ def transfer(
     """``mre_transfer`` (mean over variants) and ``mre_transfer_worst`` of each set, in %.
 
     Each variant is simulated on its own (the study's signals with the validation
-    block simulated again) and every set is scored on it, so memory holds one
+    block simulated again: on one variant tire for a mapping of deviations, on a
+    fresh tire per condition for a :class:`LineVariant`) and every set is scored on it, so memory holds one
     variant per process whatever their number.  With ``processes > 1`` (Linux)
     the variants are shared out among that many forked processes; each is the same
     deterministic computation wherever it runs, so the scores are the same.
@@ -293,6 +386,7 @@ class SearchExtras:
     max_mre_one_lost: float | None = None
     min_update_hz: float | None = None
     update_speed_kmh: float = 100.0
+    n_revolutions: int = 1
 
     @classmethod
     def from_config(cls, config: Any) -> "SearchExtras":
@@ -302,11 +396,12 @@ class SearchExtras:
             max_mre_one_lost=s.max_mre_one_lost,
             min_update_hz=s.min_update_hz,
             update_speed_kmh=s.update_speed_kmh,
+            n_revolutions=config.data.n_revolutions,
         )
 
     def metrics(self, evaluator: Any, sensor_set: SensorSet, result: Any) -> dict[str, float]:
         """``update_hz`` always, the one-lost errors when needed (floats; the pool stand-in capped)."""
-        out = {"update_hz": update_hz(sensor_set, result.features, speed_kmh=self.update_speed_kmh, catalog=evaluator.catalog)}
+        out = {"update_hz": update_hz(sensor_set, result.features, speed_kmh=self.update_speed_kmh, catalog=evaluator.catalog, n_revolutions=self.n_revolutions)}
         if self.one_lost:
             lost = one_lost(evaluator, sensor_set)
             out["mre_one_lost"] = lost["mre_one_lost"]
@@ -346,10 +441,11 @@ def annotate(
     evaluator: Any,
     *,
     speed_kmh: float = 100.0,
-    variants: Sequence[Mapping[str, float]] = (),
+    variants: Sequence[Mapping[str, float] | LineVariant] = (),
     model: Any = None,
     progress: Callable[[str], None] | None = None,
     scores: Mapping[str, Mapping[str, float]] | None = None,
+    n_revolutions: int = 1,
 ) -> pd.DataFrame:
     """``frame`` (pareto.csv or baselines.csv) with :data:`ROBUSTNESS_COLUMNS` filled per row.
 
@@ -367,7 +463,7 @@ def annotate(
         return out
     for i, s in sets.items():
         result = evaluator.evaluate(s)
-        out.at[i, "update_hz"] = update_hz(s, result.features, speed_kmh=speed_kmh, catalog=evaluator.catalog)
+        out.at[i, "update_hz"] = update_hz(s, result.features, speed_kmh=speed_kmh, catalog=evaluator.catalog, n_revolutions=n_revolutions)
         lost = one_lost(evaluator, s)
         out.at[i, "mre_one_lost"] = lost["mre_one_lost"]
         out.at[i, "mre_one_lost_mean"] = lost["mre_one_lost_mean"]
@@ -411,16 +507,21 @@ def annotate_front_and_baselines(
     """
     n = int(config.robustness.variants)
     why = ""
-    variants: list[dict[str, float]] = []
+    variants: list[Any] = []
+    line = config.data.tire_line() if config.data.source == "model" else None
     if config.data.source != "model":
         why = "a dataset study has no model of its tire to vary (tire-to-tire transfer needs the embedded model)"
     elif n == 0:
         why = "robustness.variants is 0"
     elif not evaluator.validation.size:
         why = "the study keeps no validation block (evaluation.validation_fraction: 0)"
+    elif line is not None:
+        # A line study's stress test: fresh tires from twice the training spread, disturbances on.
+        variants = line_variants(line[0], line[1].n_revolutions, n, study_seeds(config.seed)["tire_variants"])
     else:
         variants = draw_variants(config.robustness.tolerances(), n, study_seeds(config.seed)["tire_variants"])
     speed = float(config.search.update_speed_kmh)
+    n_rev = config.data.n_revolutions
     scores = None
     if variants:
         # One pass over the variants for the front and the baselines together: each variant
@@ -430,14 +531,17 @@ def annotate_front_and_baselines(
             if log:
                 log(f"robustness: {len(variants)} tire variants x {len(union)} sets")
             scores = transfer(evaluator, union.values(), variants, processes=available_cores())
-    pareto = annotate(pareto, evaluator, speed_kmh=speed, variants=variants, scores=scores)
+    pareto = annotate(pareto, evaluator, speed_kmh=speed, variants=variants, scores=scores, n_revolutions=n_rev)
     if len(baselines):
-        baselines = annotate(baselines, evaluator, speed_kmh=speed, variants=variants, scores=scores)
+        baselines = annotate(baselines, evaluator, speed_kmh=speed, variants=variants, scores=scores, n_revolutions=n_rev)
+    tolerances = widened_line(line[0]).spread if line is not None else config.robustness.tolerances()
     facts = {
         "speed_kmh": speed,
         "variants": len(variants),
         "transfer": why,
-        "spread": {k: (t.low, t.high) if t.distribution == "uniform" else ("sd", t.sd) for k, t in config.robustness.tolerances().items()},
+        "spread": {k: (t.low, t.high) if t.distribution == "uniform" else ("sd", t.sd) for k, t in tolerances.items()},
+        "line": None if line is None else {"factor": TRANSFER_WIDENING, "leak": widened_line(line[0]).leak, "wear": line[0].wear, "temperature_C": line[0].temperature_C},
+        "n_revolutions": n_rev,
         "max_mre_one_lost": config.search.max_mre_one_lost,
         "min_update_hz": config.search.min_update_hz,
     }

@@ -13,6 +13,24 @@ data:
   source: model
   design: {name: extended, n: 256}
   n_samples: 512
+  # Every condition on its own tire of the line (the defaults, written out): production scatter,
+  # wear, temperature, inflation leak, the road's, tread's and sensor's disturbances, each curve
+  # the mean of 8 revolutions.  The validation block's tires are tires the estimator never saw.
+  tires:
+    spread:
+      radial_stiffness_N_per_m: {distribution: uniform, low: -0.05, high: 0.05}
+      contact_length_m: {distribution: uniform, low: -0.05, high: 0.05}
+      slip_stiffness_N: {distribution: uniform, low: -0.05, high: 0.05}
+      cornering_stiffness_N_per_rad: {distribution: uniform, low: -0.05, high: 0.05}
+      belt_bending_stiffness_Nm2: {distribution: uniform, low: -0.10, high: 0.10}
+      sidewall_bulge_gain: {distribution: uniform, low: -0.10, high: 0.10}
+      relaxation_length_m: {distribution: uniform, low: -0.10, high: 0.10}
+    wear: [0, 1]
+    temperature_C: [10, 60]
+    leak: [-0.05, 0]
+    tpms_error_kPa: 7
+    disturbances: {pitch: true, road: true, scatter: true, mounting: true, gain: true, offset: true, thermal: true}
+    n_revolutions: 8
 sensitivity:
   # One-sided slip ranges like the paper's: MDRM is undefined for a feature whose mean is zero,
   # which a range symmetric about zero slip would give the shear-driven features.
@@ -41,7 +59,7 @@ space:
 search:
   sampler: local
   n_trials: 600
-# Eight tires of the same line (placement.robustness.DEFAULT_SPREAD tolerances) for mre_transfer.
+# mre_transfer: eight draws of fresh validation tires from twice the training spread (a stress test).
 robustness: {variants: 8}
 baselines:
   paper_model_1: {sidewall_r: [A1, A3]}

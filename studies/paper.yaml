@@ -17,6 +17,8 @@ data:
   source: model
   design: {name: paper, n: 100}
   n_samples: 512
+  # The one nominal tire, every disturbance off: the paper's own setting, for comparison with its Table 5.
+  tires: nominal
 sensitivity:
   inputs:
     slip_ratio: {distribution: uniform, low: 0.0, high: 0.10}

@@ -518,7 +518,8 @@ def robustness_section(front: pd.DataFrame, baselines: pd.DataFrame, facts: Mapp
         "",
         f"- **Update rate** `update_hz` at {speed:g} km/h: an estimate needs a fresh contact passage of every placement the "
         "estimator uses; `count` sensors around the circumference pass `count` times per revolution, so the rate is the least "
-        f"count over the used placements × V / (2π · {NOMINAL_ROLLING_RADIUS_M:.4f} m) (nominal rolling radius).",
+        f"count over the used placements × V / (2π · {NOMINAL_ROLLING_RADIUS_M:.4f} m) (nominal rolling radius)"
+        + (f", divided by the {int(facts['n_revolutions'])} revolutions averaged into each curve." if int(facts.get("n_revolutions") or 1) > 1 else "."),
         "- **One sensor lost** `mre_one_lost` (worst case over the lost sensor) and `mre_one_lost_mean`: each sensor is lost in "
         "turn and a fallback estimator is trained on the rest (refit on the pool, validated on the block); two sensors at one "
         "position lose one of them. *no estimate*: a set of one sensor has no redundancy (or a loss leaves a force without a usable feature).",
@@ -526,6 +527,17 @@ def robustness_section(front: pd.DataFrame, baselines: pd.DataFrame, facts: Mapp
     why = str(facts.get("transfer") or "")
     if why:
         lines.append(f"- **Another tire of the line**: not computed: {why}.")
+    elif facts.get("line"):
+        spread = facts.get("spread") or {}
+        parts = ", ".join(_tolerance_text(k, a, b) for k, (a, b) in spread.items())
+        wide = facts["line"]
+        lines.append(
+            f"- **Tires from twice the spread** `mre_transfer` (mean over {facts.get('variants')} draws) and `mre_transfer_worst`: a stress "
+            f"test beyond the training line: the validation conditions simulated again, each on a fresh tire drawn from {_num(wide['factor']):g}× "
+            f"the training tolerances ({parts}; leak {_num(wide['leak'][0]):+.0%}..{_num(wide['leak'][1]):+.0%}; wear and temperature as trained), "
+            "every disturbance on, same sensor noise, scored with the estimator trained across the line. *keeps*: the mean stays inside the "
+            "set's validated 95 % interval; *nominal-fit*: it does not."
+        )
     else:
         spread = facts.get("spread") or {}
         parts = ", ".join(_tolerance_text(k, a, b) for k, (a, b) in spread.items())
@@ -735,6 +747,11 @@ def summary_markdown(
     error = VALIDATION if validated else "mre"
     title = f"# ORACLE study `{name}`: not a forecast for a car" if oracle else f"# Study `{name}`"
     lines = [title, ""]
+    if facts.get("population"):
+        # First thing a reader sees: which tires the numbers are for.
+        lines += [f"**Population**: every number below is for {facts['population']}.", ""]
+        if facts.get("data_source") == "model":
+            lines += ["The sensitivity indices (MDRM at the Gauss nodes) are computed on the nominal tire: they describe the line's mean tire.", ""]
     if oracle:
         lines += [
             "> **ORACLE**: the features of this run were cut with the simulator's true contact length, which no car knows. "
