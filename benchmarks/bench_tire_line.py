@@ -1,0 +1,224 @@
+"""Nominal training against training across the tire line, on the default study.
+
+Runs ``studies/default.yaml`` (in-memory storage, no figures) in one process, per seed:
+
+1. ``data.tires: nominal`` (the one nominal tire, today's behaviour before issue 20) and
+   ``data.tires`` as in the study file (each condition on its own tire of the line);
+   for each: the front's validated errors and its ``keeps`` count (each study's own
+   ``transfer_verdict``);
+2. both fronts scored on held-out tires drawn from twice the line's spread (the
+   stress test of a line study, :func:`placement.robustness.line_variants`, the same
+   draws for both);
+3. a cross-tire check: each study's best set per budget (≤50, ≤100, ≤200 €) trained on
+   one half of the line's parameter space (wear < 0.5 and radial stiffness below
+   nominal) and scored on the other half (wear ≥ 0.5, radial stiffness above nominal),
+   against its validated error inside the training half;
+4. a structurally different tire as a stand-in for an independent tire model: the
+   embedded model with ``belt_tail_from_ring=False``, 50 tread pitches instead of 64
+   and an ISO 8608 class C road, across its own line.  A search on that tire gives its
+   best set per budget; each study's best set per budget is trained and validated on
+   that tire and its excess error over the other tire's own best is reported (%).
+
+Usage::
+
+    PYTHONPATH=$PWD python benchmarks/bench_tire_line.py                 # seed 0, the study's trials
+    PYTHONPATH=$PWD python benchmarks/bench_tire_line.py --seeds 0 1 2 --trials 300
+
+Prints markdown tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import tempfile
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from placement import pipeline as pl
+from placement import robustness as rb
+from placement.config import StudyConfig, load_config
+from placement.errors import PlacementWarning
+from placement.evaluate import feature_indices
+from placement.fitting import available_cores
+from placement.seeds import study_seeds
+from placement.tire import Disturbances, TireLine, TireModel, simulate_line
+from placement.tire.variants import Tolerance
+
+ROOT = Path(__file__).resolve().parents[1]
+BUDGETS = (50.0, 100.0, 200.0)
+#: The stand-in for an independent tire: another belt tail, another tread pitch count, a rougher road.
+OTHER_MODEL = TireModel(belt_tail_from_ring=False)
+OTHER_DISTURBANCES = Disturbances(pitch_count=50, road_gd_n0_m3=(128e-6, 512e-6))
+
+
+def configure(seed: int, trials: int | None, tires: Any, out: Path) -> StudyConfig:
+    """The default study with ``seed``, ``trials``, in memory, without figures; ``tires`` None keeps the file's."""
+    config = load_config(ROOT / "studies" / "default.yaml").with_overrides(n_trials=trials, seed=seed, storage="memory", out=str(out))
+    report = config.report.model_copy(update={"figures": False, "signals": False})
+    update: dict[str, Any] = {"report": report}
+    if tires is not None:
+        update["data"] = config.data.model_copy(update={"tires": tires})
+    return config.model_copy(update=update)
+
+
+@contextlib.contextmanager
+def patched(signals: Any = None, model: Any = None):
+    """run_study on given signals (and MDRM on a given model's nominal tire)."""
+    old_load, old_model = pl.load_data, pl._model
+    if signals is not None:
+        pl.load_data = lambda config: (signals, f"benchmark signals, {len(signals)} conditions")
+    if model is not None:
+        pl._model = lambda: model
+    try:
+        yield
+    finally:
+        pl.load_data, pl._model = old_load, old_model
+
+
+def make_evaluator(config: StudyConfig, signals: Any, model: Any = None) -> Any:
+    """An evaluator like the study's on ``signals`` (MDRM indices on ``model``'s nominal tire)."""
+    with patched(model=model), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        runs, _ = pl.sensitivity_runs(config)
+        indices = feature_indices(None, config.distributions(), n_nodes=config.sensitivity.n_nodes, signals=runs, windows=config.features.windows)
+        return pl.build_evaluator(config, signals, indices)
+
+
+def run(config: StudyConfig, signals: Any, model: Any = None) -> tuple[pd.DataFrame, Any, float]:
+    """The study's front (with its robustness columns), an evaluator like the study's, and the wall time."""
+    t0 = time.perf_counter()
+    with patched(signals, model), contextlib.redirect_stderr(io.StringIO()), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = pl.run_study(config, progress=False)
+    wall = time.perf_counter() - t0
+    return result.pareto, make_evaluator(config, signals, model), wall
+
+
+def best_per_budget(front: pd.DataFrame) -> dict[float, pd.Series]:
+    out = {}
+    for b in BUDGETS:
+        within = front[(front["cost"] <= b) & np.isfinite(front["mre_validation"].astype(float))]
+        if len(within):
+            out[b] = within.sort_values(["mre_validation", "cost"]).iloc[0]
+    return out
+
+
+def transfer_mean(evaluator: Any, keys: list[str], variants: list[Any]) -> dict[str, float]:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlacementWarning)
+        scores = rb.transfer(evaluator, [rb.set_from_key(k) for k in keys], variants, processes=available_cores())
+    return {k: v["mre_transfer"] for k, v in scores.items()}
+
+
+def halves(line: TireLine) -> tuple[TireLine, TireLine]:
+    """The line cut in two: new tires softer than nominal radially, and worn ones stiffer."""
+    t = line.spread["radial_stiffness_N_per_m"]
+    low = TireLine(spread={**line.spread, "radial_stiffness_N_per_m": Tolerance("uniform", t.low, 0.0)}, wear=(line.wear[0], 0.5))
+    high = TireLine(spread={**line.spread, "radial_stiffness_N_per_m": Tolerance("uniform", 0.0, t.high)}, wear=(0.5, line.wear[1]))
+    return low, high
+
+
+def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[str, Any]:
+    line_cfg = configure(seed, trials, None, tmp / f"line{seed}")
+    nominal_cfg = configure(seed, trials, "nominal", tmp / f"nominal{seed}")
+    line, dist = line_cfg.data.tire_line()
+    conditions = pl.study_design(line_cfg)
+    rng = lambda name: np.random.default_rng(np.random.SeedSequence([study_seeds(seed)["tire_line"], sum(map(ord, name))]))  # noqa: E731
+
+    studies = {}
+    for name, cfg in (("nominal", nominal_cfg), ("line", line_cfg)):
+        signals, _ = pl.load_data(cfg)
+        studies[name] = run(cfg, signals)
+    # Held-out tires from twice the line's spread: the same draws for both studies' estimators.
+    wide = rb.line_variants(line, dist.n_revolutions, n_variants, seed=study_seeds(seed)["tire_variants"] + 1)
+    # The cross-tire halves and the other tire, each across its line.
+    low, high = halves(line)
+    low_signals = simulate_line(conditions, low, dist, rng=rng("low"), n_samples=line_cfg.data.n_samples)
+    low_eval = make_evaluator(line_cfg, low_signals)
+    high_variants = [rb.LineVariant(high, dist, s) for s in np.random.SeedSequence(seed + 1000).spawn(n_variants)]
+    other_signals = simulate_line(conditions, line, OTHER_DISTURBANCES, rng=rng("other"), n_samples=line_cfg.data.n_samples, model=OTHER_MODEL)
+    other_front, other_eval, _ = run(configure(seed, trials, None, tmp / f"other{seed}"), other_signals, OTHER_MODEL)
+    other_best = best_per_budget(other_front)
+
+    rows, budget_rows = [], []
+    for name, (front, evaluator, wall) in studies.items():
+        keys = list(front["config_key"])
+        held = transfer_mean(evaluator, keys, wide)
+        rows.append(
+            {
+                "seed": seed,
+                "training": name,
+                "front sets": len(front),
+                "validated MRE % (min / median / max)": "{:.2f} / {:.2f} / {:.2f}".format(*np.nanpercentile(front["mre_validation"], [0, 50, 100])),
+                "keeps": f"{int((front['transfer_verdict'] == 'keeps').sum())} / {len(front)}",
+                "2x-spread tires, MRE % (median)": float(np.nanmedian([held[k] for k in keys])),
+                "wall s": wall,
+            }
+        )
+        best = best_per_budget(front)
+        halves_score = transfer_mean(low_eval, [r["config_key"] for r in best.values()], high_variants)
+        for b, r in best.items():
+            key = r["config_key"]
+            own_half = float(low_eval.evaluate(rb.set_from_key(key)).metrics["mre_validation"])
+            on_other = float(other_eval.evaluate(rb.set_from_key(key)).metrics["mre_validation"])
+            ref = float(other_best[b]["mre_validation"]) if b in other_best else np.nan
+            budget_rows.append(
+                {
+                    "seed": seed,
+                    "training": name,
+                    "budget €": f"≤{b:g}",
+                    "set": f"{r['description']} ({r['cost']:g} €)",
+                    "validated %": float(r["mre_validation"]),
+                    "2x-spread tires %": held[key],
+                    "half A → A %": own_half,
+                    "half A → B %": halves_score[key],
+                    "other tire %": on_other,
+                    "other tire's best %": ref,
+                    "excess %": 100.0 * (on_other / ref - 1.0),
+                }
+            )
+    return {"studies": pd.DataFrame(rows), "budgets": pd.DataFrame(budget_rows)}
+
+
+def markdown(frame: pd.DataFrame) -> str:
+    cells = [[f"{v:.2f}" if isinstance(v, float) else str(v) for v in row] for row in frame.itertuples(index=False)]
+    head = "| " + " | ".join(frame.columns) + " |"
+    rule = "|" + "|".join("---" for _ in frame.columns) + "|"
+    return "\n".join([head, rule] + ["| " + " | ".join(r) + " |" for r in cells])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--trials", type=int, default=None, help="trials per search (default: the study file's)")
+    parser.add_argument("--variants", type=int, default=8, help="draws of held-out tires per check")
+    args = parser.parse_args(argv)
+    studies, budgets = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in args.seeds:
+            t0 = time.perf_counter()
+            out = one_seed(seed, args.trials, args.variants, Path(tmp))
+            studies.append(out["studies"])
+            budgets.append(out["budgets"])
+            print(f"seed {seed}: {time.perf_counter() - t0:.0f} s", flush=True)
+    print("\n## Fronts\n")
+    print(markdown(pd.concat(studies, ignore_index=True)))
+    print("\n## Best set per budget: held-out tires, the other half of the line, another tire\n")
+    print(markdown(pd.concat(budgets, ignore_index=True)))
+    if len(args.seeds) > 1:
+        b = pd.concat(budgets, ignore_index=True)
+        mean = b.groupby(["training", "budget €"], sort=False)[["validated %", "2x-spread tires %", "half A → B %", "excess %"]].mean().reset_index()
+        print("\n## Mean over seeds\n")
+        print(markdown(mean))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
