@@ -268,6 +268,13 @@ def splits(
     seed : int
         Seed of the one generator that draws every permutation.
 
+    Notes
+    -----
+    A study across the tire line (``data.tires``) simulates every condition on its own
+    tire, so a fold that holds out conditions holds out their tires: the pool score is
+    already the error on tires the network never saw, which is what a new tire of the
+    line gets.  The nominal study's conditions all lie on one tire.
+
     Returns
     -------
     list of (train_idx, test_idx)
@@ -313,6 +320,8 @@ def validation_block(n: int, fraction: float, *, seed: int | np.random.SeedSeque
         ``fraction > 0``.
     seed : int or SeedSequence
         The study's validation stream (never the one of the search's splits).
+        With one tire per condition (``data.tires``) the block's tires are tires the
+        pool never saw.
 
     Returns
     -------
