@@ -51,6 +51,18 @@ Another tire of the same line (:func:`transfer`)
     variant (both %).  With zero spread both equal ``mre_validation`` exactly.  A
     dataset study has no model of its tire to vary: the columns stay NaN and the
     summary says why.
+
+    That is the nominal study (``data.tires: nominal``).  A study across the line
+    already validates on tires the pool never saw, so its transfer is a stress test
+    beyond the line (:func:`line_variants`): each variant gives every validation
+    condition a fresh tire drawn from :data:`TRANSFER_WIDENING` (2) times the training
+    line's tolerances and leak (:func:`widened_line`), every disturbance on, simulated
+    by :func:`placement.tire.simulate_line` at the stated conditions
+    (:func:`line_variant_signals`), one child of the ``tire_variants`` stream per
+    variant.  ``robustness.spread`` is not used there.
+
+    With ``n_revolutions`` passages averaged into each curve (``data.tires``) the
+    rate of :func:`update_hz` is divided by ``n_revolutions``.
 """
 
 from __future__ import annotations
@@ -451,7 +463,7 @@ def annotate(
 
     ``transfer_verdict`` is ``keeps`` where the mean transfer error stays within the
     set's validated interval (``mre_transfer ≤ mre_validation_hi``), ``nominal-fit``
-    where it does not (the set was fitting the nominal tire), empty without variants.
+    where it does not (the set was fitting the tires it was trained on), empty without variants.
     ``scores`` are :func:`transfer`'s results on these ``variants`` for (at least)
     the frame's sets, when computed already; by default they are computed here.
     """
