@@ -402,6 +402,7 @@ def run_study(
             "windows": config.features.windows,
             "data_source": config.data.source,
             "population": population,
+            "across_line": config.data.source == "model" and config.data.tire_line() is not None,
             "max_mre": config.search.max_mre,
             "threshold": config.sensitivity.threshold,
         }

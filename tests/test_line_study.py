@@ -77,7 +77,7 @@ def test_a_dataset_study_takes_only_the_nominal_tire(tmp_path: Path) -> None:
 
 
 def test_with_a_spread_no_validation_tire_is_a_pool_tire() -> None:
-    config = parse_config(BASE)
+    config = parse_config({**BASE, "sensitivity": {"selection": "none"}})
     signals, text = load_data(config)
     assert "each on its own tire" in text and len(set(signals.tires)) == len(signals)
     ev = build_evaluator(config, signals, None)

@@ -29,6 +29,9 @@ The ``facts`` mapping
         conditions in the search pool and in the validation block, the pool
         scoring scheme in words (e.g. ``"5-fold, repeated 2×"``), bootstrap
         resamples of the interval.  None or missing: validation was off.
+    ``population`` (str, optional), ``across_line`` (bool, optional)
+        Which tires the numbers describe (``pipeline.population_text``), written
+        first; whether the training conditions lie each on its own tire of the line.
     ``windows`` ({"estimated", "rated", "oracle"}, optional)
         How the sub-area windows were cut: from the set's own curves, from the
         tire's rated contact length, or from the simulator's true contact length
@@ -750,7 +753,7 @@ def summary_markdown(
     if facts.get("population"):
         # First thing a reader sees: which tires the numbers are for.
         lines += [f"**Population**: every number below is for {facts['population']}.", ""]
-        if facts.get("data_source") == "model":
+        if facts.get("across_line"):
             lines += ["The sensitivity indices (MDRM at the Gauss nodes) are computed on the nominal tire: they describe the line's mean tire.", ""]
     if oracle:
         lines += [
