@@ -6,6 +6,8 @@ import math
 from pathlib import Path
 
 import numpy as np
+import optuna
+from optuna.storages.journal import JournalFileBackend
 import pandas as pd
 import pytest
 import yaml
@@ -145,7 +147,6 @@ def _trials(tmp_path: Path, name: str, tires: object) -> tuple[pd.DataFrame, str
     path = tiny_study(tmp_path, name, n_trials=6)
     spec = yaml.safe_load(path.read_text())
     spec["data"]["tires"] = tires
-    spec["search"]["storage"] = "memory"
     spec["robustness"] = {"variants": 0}
     path.write_text(yaml.safe_dump(spec))
     result = run_study(load_config(path).with_overrides(out=str(tmp_path / name)), progress=False)
@@ -172,3 +173,8 @@ def test_nominal_equals_a_zero_spread_with_every_disturbance_off_and_the_summari
     head = text_line.split("\n## ")[0]
     assert "every number below is for the tire line" in head and "tires the estimator never saw" in head
     assert "mean of 8 revolutions" in head and "computed on the nominal tire" in head
+    assert "computed on the nominal tire" not in text_nominal
+    # The dashboard shows the population as a study user attribute.
+    storage = optuna.storages.JournalStorage(JournalFileBackend(str(tmp_path / "line" / "study.journal")))
+    population = optuna.load_study(study_name="line", storage=storage).user_attrs["population"]
+    assert population.startswith("the tire line") and population in head
