@@ -5,7 +5,8 @@ Runs ``studies/default.yaml`` (in-memory storage, no figures) in one process, pe
 1. ``data.tires: nominal`` (the one nominal tire, today's behaviour before issue 20) and
    ``data.tires`` as in the study file (each condition on its own tire of the line);
    for each: the front's validated errors and its ``keeps`` count (each study's own
-   ``transfer_verdict``);
+   ``transfer_verdict``), and how many front sets would keep on fresh tires of the
+   training line itself (the same rule, ``mre_transfer ≤ mre_validation_hi``);
 2. both fronts scored on held-out tires drawn from twice the line's spread (the
    stress test of a line study, :func:`placement.robustness.line_variants`, the same
    draws for both);
@@ -138,6 +139,8 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
         studies[name] = run(cfg, signals)
     # Held-out tires from twice the line's spread: the same draws for both studies' estimators.
     wide = rb.line_variants(line, dist.n_revolutions, n_variants, seed=study_seeds(seed)["tire_variants"] + 1)
+    # Fresh tires of the training line itself (1x): what the validated interval claims to cover.
+    same = [rb.LineVariant(line, Disturbances(n_revolutions=dist.n_revolutions), s) for s in np.random.SeedSequence(seed + 2000).spawn(n_variants)]
     # The cross-tire halves and the other tire, each across its line.
     low, high = halves(line)
     low_signals = simulate_line(conditions, low, dist, rng=rng("low"), n_samples=line_cfg.data.n_samples)
@@ -151,6 +154,8 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
     for name, (front, evaluator, wall) in studies.items():
         keys = list(front["config_key"])
         held = transfer_mean(evaluator, keys, wide)
+        fresh = transfer_mean(evaluator, keys, same)
+        hi = front["mre_validation_hi"].to_numpy(dtype=float)
         rows.append(
             {
                 "seed": seed,
@@ -158,6 +163,7 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
                 "front sets": len(front),
                 "validated MRE % (min / median / max)": "{:.2f} / {:.2f} / {:.2f}".format(*np.nanpercentile(front["mre_validation"], [0, 50, 100])),
                 "keeps": f"{int((front['transfer_verdict'] == 'keeps').sum())} / {len(front)}",
+                "would keep on 1x-spread fresh tires": f"{int((np.array([fresh[k] for k in keys]) <= hi).sum())} / {len(front)}",
                 "2x-spread tires, MRE % (median)": float(np.nanmedian([held[k] for k in keys])),
                 "wall s": wall,
             }
