@@ -581,9 +581,11 @@ def robustness_section(front: pd.DataFrame, baselines: pd.DataFrame, facts: Mapp
     if not why and not front.empty and "transfer_verdict" in front.columns:
         keeps = [str(n) for n, v in zip(front["short_name"], front["transfer_verdict"]) if v == "keeps"]
         fits = [str(n) for n, v in zip(front["short_name"], front["transfer_verdict"]) if v == "nominal-fit"]
+        # A line study's verdict is on twice its spread: nominal-fit there means fitted to the line's own spread.
+        misfit = "fitting the training line's spread only" if facts.get("line") else "fitting the nominal tire"
         lines += [
             f"Front sets that keep their accuracy on the other tires: {', '.join(keeps) or 'none'}; "
-            f"fitting the nominal tire: {', '.join(fits) or 'none'}.",
+            f"{misfit}: {', '.join(fits) or 'none'}.",
             "",
         ]
     return lines
