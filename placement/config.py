@@ -1241,6 +1241,18 @@ def _check_robustness(config: StudyConfig) -> None:
     """Every variant the tolerances allow must be a tire the model accepts (checked at the extremes)."""
     if not config.robustness.variants or config.data.source != "model":
         return
+    line = config.data.tire_line()
+    if line is not None:
+        from .robustness import TRANSFER_WIDENING, widened_line
+
+        try:
+            widened_line(line[0])  # the stress test's tires: twice the tolerances must still be tires
+        except ConfigError as exc:
+            raise ConfigError(
+                f"data.tires.spread: twice this spread (the robustness stress test, {TRANSFER_WIDENING:g}x) is no tire the model accepts "
+                f"({_clip(str(exc)).split(': ', 1)[-1]}); narrow the tolerance or set robustness.variants: 0"
+            ) from None
+        return
 
     tolerances = config.robustness.tolerances()
     for k, t in tolerances.items():

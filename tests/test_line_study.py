@@ -65,6 +65,13 @@ def test_bad_tires_are_one_line_errors_naming_the_key(tires: object, pattern: st
     assert "\n" not in str(info.value)
 
 
+def test_a_spread_whose_double_is_no_tire_is_refused_when_the_study_has_variants() -> None:
+    wide = {"spread": {"radial_stiffness_N_per_m": {"distribution": "uniform", "low": -0.5, "high": 0.5}}}
+    parse_config(with_tires(wide))  # no stress test, no refusal
+    with pytest.raises(ConfigError, match=r"^data\.tires\.spread: twice this spread .* narrow the tolerance or set robustness\.variants: 0$"):
+        parse_config({**with_tires(wide), "robustness": {"variants": 2}})
+
+
 def test_a_dataset_study_takes_only_the_nominal_tire(tmp_path: Path) -> None:
     path = tmp_path / "d.npz"
     TireModel().simulate(make_design("paper", n=12), n_samples=128).save(path)
