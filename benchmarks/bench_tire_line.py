@@ -6,7 +6,8 @@ Runs ``studies/default.yaml`` (in-memory storage, no figures) in one process, pe
    ``data.tires`` as in the study file (each condition on its own tire of the line);
    for each: the front's validated errors and its ``keeps`` count (each study's own
    ``transfer_verdict``), and how many front sets would keep on fresh tires of the
-   training line itself (the same rule, ``mre_transfer ≤ mre_validation_hi``);
+   training line itself (the same rule, ``mre_transfer ≤ mre_validation_hi``), and
+   with only the production spread or only the leak doubled;
 2. both fronts scored on held-out tires drawn from twice the line's spread (the
    stress test of a line study, :func:`placement.robustness.line_variants`, the same
    draws for both);
@@ -32,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import io
 import tempfile
 import time
@@ -141,6 +143,12 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
     wide = rb.line_variants(line, dist.n_revolutions, n_variants, seed=study_seeds(seed)["tire_variants"] + 1)
     # Fresh tires of the training line itself (1x): what the validated interval claims to cover.
     same = [rb.LineVariant(line, Disturbances(n_revolutions=dist.n_revolutions), s) for s in np.random.SeedSequence(seed + 2000).spawn(n_variants)]
+    # Which part of the widening costs the keeps: the production spread or the leak, each doubled alone.
+    doubled = rb.widened_line(line)
+    alone = {
+        "spread": [rb.LineVariant(dataclasses.replace(line, spread=doubled.spread), v.disturbances, v.seed) for v in wide],
+        "leak": [rb.LineVariant(dataclasses.replace(line, leak=doubled.leak), v.disturbances, v.seed) for v in wide],
+    }
     # The cross-tire halves and the other tire, each across its line.
     low, high = halves(line)
     low_signals = simulate_line(conditions, low, dist, rng=rng("low"), n_samples=line_cfg.data.n_samples)
@@ -156,6 +164,7 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
         held = transfer_mean(evaluator, keys, wide)
         fresh = transfer_mean(evaluator, keys, same)
         hi = front["mre_validation_hi"].to_numpy(dtype=float)
+        kept = {part: int((np.array([v[k] for k in keys]) <= hi).sum()) for part, v in ((p, transfer_mean(evaluator, keys, vs)) for p, vs in alone.items())}
         rows.append(
             {
                 "seed": seed,
@@ -164,6 +173,7 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
                 "validated MRE % (min / median / max)": "{:.2f} / {:.2f} / {:.2f}".format(*np.nanpercentile(front["mre_validation"], [0, 50, 100])),
                 "keeps": f"{int((front['transfer_verdict'] == 'keeps').sum())} / {len(front)}",
                 "would keep on 1x-spread fresh tires": f"{int((np.array([fresh[k] for k in keys]) <= hi).sum())} / {len(front)}",
+                "keeps, 2x spread only / 2x leak only": f"{kept['spread']} / {kept['leak']}",
                 "2x-spread tires, MRE % (median)": float(np.nanmedian([held[k] for k in keys])),
                 "wall s": wall,
             }
