@@ -40,7 +40,7 @@ from .sensitivity import design, match_design_runs, sensitivity_map, simulate_de
 from .storage import StorageSpec, resolve
 from .tire import TireModel, simulate_line
 
-__all__ = ["StudyResult", "load_data", "build_evaluator", "run_study", "REPORT_FILES"]
+__all__ = ["StudyResult", "load_data", "population_text", "build_evaluator", "run_study", "REPORT_FILES"]
 
 #: The files every finished study has in its results folder (figures as globs).
 REPORT_FILES: tuple[str, ...] = (
@@ -123,12 +123,12 @@ def population_text(config: StudyConfig, n_validation: int) -> str:
     if line is None:
         return f"the one nominal tire (no tire-to-tire spread, no road or sensor disturbance): validated on {n_validation} conditions of that same tire"
     tl, dist = line
+    held = f"validated on {n_validation} tires the estimator never saw" if n_validation else "no validation block (evaluation.validation_fraction: 0)"
     spread = ", ".join(f"{k} {t.low:+.0%}..{t.high:+.0%}" if t.distribution == "uniform" else f"{k} sd {t.sd:.0%}" for k, t in tl.spread.items())
     on = [k for k in dist._SWITCHES if getattr(dist, k)]
     return (
         f"the tire line (spread {spread or 'none'}; wear {tl.wear[0]:g}-{tl.wear[1]:g}, {tl.temperature_C[0]:g}-{tl.temperature_C[1]:g} °C, "
-        f"leak {tl.leak[0]:+.0%}..{tl.leak[1]:+.0%}; disturbances {', '.join(on) or 'off'}; mean of {dist.n_revolutions} revolutions): "
-        f"validated on {n_validation} tires the estimator never saw"
+        f"leak {tl.leak[0]:+.0%}..{tl.leak[1]:+.0%}; disturbances {', '.join(on) or 'off'}; mean of {dist.n_revolutions} revolutions): {held}"
     )
 
 
