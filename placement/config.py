@@ -1245,6 +1245,12 @@ def _check_robustness(config: StudyConfig) -> None:
     if line is not None:
         from .robustness import TRANSFER_WIDENING, widened_line
 
+        if "spread" in config.robustness.model_fields_set:
+            raise ConfigError(
+                "robustness.spread: not used across the tire line (the stress test draws from twice data.tires.spread); "
+                "remove it, or set data.tires: nominal for whole-tire variants"
+            )
+
         try:
             widened_line(line[0])  # the stress test's tires: twice the tolerances must still be tires
         except ConfigError as exc:

@@ -72,6 +72,13 @@ def test_a_spread_whose_double_is_no_tire_is_refused_when_the_study_has_variants
         parse_config({**with_tires(wide), "robustness": {"variants": 2}})
 
 
+def test_robustness_spread_is_refused_across_the_line_where_it_is_unused() -> None:
+    spread = {"radial_stiffness_N_per_m": {"distribution": "uniform", "low": -0.05, "high": 0.05}}
+    with pytest.raises(ConfigError, match=r"^robustness\.spread: not used across the tire line"):
+        parse_config({**BASE, "robustness": {"variants": 2, "spread": spread}})
+    parse_config({**with_tires("nominal"), "robustness": {"variants": 2, "spread": spread}})
+
+
 def test_a_dataset_study_takes_only_the_nominal_tire(tmp_path: Path) -> None:
     path = tmp_path / "d.npz"
     TireModel().simulate(make_design("paper", n=12), n_samples=128).save(path)

@@ -160,7 +160,8 @@ def test_objectives_list_and_robustness_keys() -> None:
         with pytest.raises(ConfigError, match=msg):
             parse_config({"name": "x", "search": {"objectives": bad}}, check_data=False)
     with pytest.raises(ConfigError, match="robustness.spread.outer_radius_m"):
-        parse_config({"name": "x", "robustness": {"variants": 2, "spread": {"outer_radius_m": {"distribution": "uniform", "low": -0.2, "high": 0.0}}}})
+        # robustness.spread draws whole-tire variants of a nominal study (a line study's stress test widens data.tires).
+        parse_config({"name": "x", "data": {"tires": "nominal"}, "robustness": {"variants": 2, "spread": {"outer_radius_m": {"distribution": "uniform", "low": -0.2, "high": 0.0}}}})
 
 
 def test_fz_is_a_default_target_where_the_design_varies_the_load() -> None:
