@@ -38,9 +38,9 @@ from .search import WorkerOptions
 from .seeds import study_seeds
 from .sensitivity import design, match_design_runs, sensitivity_map, simulate_design
 from .storage import StorageSpec, check_storage, resolve
-from .tire import TireModel
+from .tire import TireModel, simulate_line
 
-__all__ = ["StudyResult", "load_data", "build_evaluator", "run_study", "REPORT_FILES"]
+__all__ = ["StudyResult", "load_data", "population_text", "build_evaluator", "run_study", "REPORT_FILES"]
 
 #: The files every finished study has in its results folder (figures as globs).
 REPORT_FILES: tuple[str, ...] = (
@@ -101,6 +101,7 @@ class StudyResult:
     notes: list[str] = field(default_factory=list)
     n_finished: int = 0
     storage_notes: list[str] = field(default_factory=list)
+    population: str = ""
 
 
 def _model() -> Any:
@@ -119,8 +120,31 @@ def load_data(config: StudyConfig) -> tuple[Any, str]:
         signals = load_dataset(config.data.path)  # type: ignore[arg-type]
         return signals, f"dataset {Path(str(config.data.path)).name}, {len(signals)} conditions"
     conditions = study_design(config)
-    signals = _model().simulate(conditions, n_samples=config.data.n_samples)
-    return signals, f"embedded tire model, design '{config.data.design.name}' with {len(signals)} conditions"
+    line = config.data.tire_line()
+    if line is None:
+        signals = _model().simulate(conditions, n_samples=config.data.n_samples)
+        return signals, f"embedded tire model, design '{config.data.design.name}' with {len(signals)} conditions on the one nominal tire"
+    # Each condition on its own tire of the line: the validation block's tires are, by construction, tires the pool never saw.
+    rng = np.random.default_rng(study_seeds(config.seed)["tire_line"])
+    signals = simulate_line(conditions, *line, rng=rng, n_samples=config.data.n_samples, model=_model())
+    return signals, f"embedded tire model, design '{config.data.design.name}' with {len(signals)} conditions, each on its own tire of the line"
+
+
+def population_text(config: StudyConfig, n_validation: int) -> str:
+    """Which tires the study's numbers describe, in one line (summary.md, the command line, the dashboard)."""
+    line = config.data.tire_line()
+    if config.data.source == "dataset":
+        return f"the dataset's own tires; validated on {n_validation} conditions the search never saw"
+    if line is None:
+        return f"the one nominal tire (no tire-to-tire spread, no road or sensor disturbance): validated on {n_validation} conditions of that same tire"
+    tl, dist = line
+    held = f"validated on {n_validation} tires the estimator never saw" if n_validation else "no validation block (evaluation.validation_fraction: 0)"
+    spread = ", ".join(f"{k} {t.low:+.0%}..{t.high:+.0%}" if t.distribution == "uniform" else f"{k} sd {t.sd:.0%}" for k, t in tl.spread.items())
+    on = [k for k in dist._SWITCHES if getattr(dist, k)]
+    return (
+        f"the tire line (spread {spread or 'none'}; wear {tl.wear[0]:g}-{tl.wear[1]:g}, {tl.temperature_C[0]:g}-{tl.temperature_C[1]:g} °C, "
+        f"leak {tl.leak[0]:+.0%}..{tl.leak[1]:+.0%}; disturbances {', '.join(on) or 'off'}; mean of {dist.n_revolutions} revolutions): {held}"
+    )
 
 
 def sensitivity_runs(config: StudyConfig) -> tuple[Any, str]:
@@ -231,6 +255,7 @@ def build_evaluator(config: StudyConfig, signals: Any, indices: pd.DataFrame | N
         windows=config.features.windows,
         validation_by=e.validation.by,
         hold_out=None if e.validation.hold_out is None else tuple(e.validation.hold_out),
+        n_revolutions=config.data.n_revolutions,
     )
     return Evaluator(signals, config.catalog(), settings, indices=indices)
 
@@ -474,6 +499,9 @@ def run_study(
             validation["held_out_tires"] = {t: int((held == t).sum()) for t in evaluator.held_out_tires}
             validation["scheme"] += ", every tire wholly in one fold"
 
+    population = population_text(config, int(evaluator.validation.size))
+    say(f"population: {population}")
+
     if stored is None:
         # Every passage the space can reach, measured and extracted ahead on every core
         # (the search would otherwise extract each on first use, in its main thread);
@@ -513,7 +541,7 @@ def run_study(
                         sparse=sparse,
                         fresh=fresh,
                         progress=progress,
-                        study_attrs={"data": data_text, "validation": validation},
+                        study_attrs={"data": data_text, "validation": validation, "population": population},
                     )
             except PlacementError:
                 # A storage that cannot be opened or a study that does not match: leave no
@@ -545,6 +573,8 @@ def run_study(
             "sensitivity_warnings": n_sens_warnings,
             "windows": config.features.windows,
             "data_source": config.data.source,
+            "population": population,
+            "across_line": config.data.source == "model" and config.data.tire_line() is not None,
             "max_mre": config.search.max_mre,
             "threshold": config.sensitivity.threshold,
             "energy": {"max_power_uW": config.search.max_power_uW, "harvest_uW": dict(config.energy.harvest_uW), "radio_mode": config.energy.radio_mode},
@@ -590,4 +620,5 @@ def run_study(
             notes=outcome.notes + reports.notes,
             n_finished=len(search.counted_trials(all_trials)),
             storage_notes=storage_notes,
+            population=population,
         )

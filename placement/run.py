@@ -145,6 +145,8 @@ def _run(args: argparse.Namespace, say: Any, t0: float) -> int:
         print(f"placement: error: the machine failed the run: {exc.strerror or _one_line(exc)}{where}; --debug shows the traceback", file=sys.stderr)
         return 1
     print(f"\nPareto front of {config.name} ({len(result.pareto)} configurations, {result.n_finished} trials, {time.perf_counter() - t0:.0f} s):")
+    if result.population:
+        print(f"numbers for {result.population}")
     print(front_text(result.pareto, targets=config.targets))
     print(f"\nreports: {result.out_dir}/summary.md")
     if result.dashboard:

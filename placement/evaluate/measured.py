@@ -19,6 +19,8 @@ keyed ``(position, response, k, rate)``; at the catalog rate the key stays
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import warnings
 from collections import Counter
 from dataclasses import dataclass
@@ -159,6 +161,10 @@ class MeasuredFeatures:
             sensor = self.catalog.type_of_response(response)
             if rate is not None:
                 sensor = sensor.at_rate(rate)  # as Placement.sensor_type: the band limit moves with the rate
+            if self.settings.n_revolutions > 1:
+                # The curve is the mean of n passages: independent white noise averages to sd/√n.
+                shrink = 1.0 / math.sqrt(self.settings.n_revolutions)
+                sensor = dataclasses.replace(sensor, noise=sensor.noise * shrink, noise_rel_centripetal=sensor.noise_rel_centripetal * shrink)
             reading = np.empty(clean.shape, dtype=float)
             # The pool and the validation block draw their noise from separate streams,
             # so the validation readings are independent of everything the search saw.

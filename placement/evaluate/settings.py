@@ -116,6 +116,11 @@ class EvaluatorSettings:
     hold_out : tuple of str, optional
         With ``validation_by="tire"``: the tires of the validation block, instead
         of a seeded ``validation_fraction`` of the tires.
+    n_revolutions : int
+        Passages averaged into each measured curve (``data.tires.n_revolutions``;
+        1 for the nominal tire).  The sensor's white noise on the averaged curve has
+        standard deviation ``sd / √n_revolutions``; with 1 the measurement is
+        today's exactly.
     """
 
     targets: tuple[str, ...] = ("Fx", "Fy")
@@ -142,6 +147,7 @@ class EvaluatorSettings:
     windows: str = "estimated"
     validation_by: str | None = None
     hold_out: tuple[str, ...] | None = None
+    n_revolutions: int = 1
 
     def __post_init__(self) -> None:
         targets = (self.targets,) if isinstance(self.targets, str) else tuple(self.targets)
@@ -160,7 +166,7 @@ class EvaluatorSettings:
             raise ConfigError(f"evaluator.selection: unknown {self.selection!r}; use 'mdrm' or 'none'")
         if not (isinstance(self.threshold, (int, float)) and math.isfinite(self.threshold)):
             raise ConfigError(f"evaluator.threshold: expected a finite number (0.6 = moderate), got {self.threshold!r}")
-        for name, minimum in (("fallback_k", 1), ("n_repeats", 1), ("n_folds", 2), ("seed", 0)):
+        for name, minimum in (("fallback_k", 1), ("n_repeats", 1), ("n_folds", 2), ("seed", 0), ("n_revolutions", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
                 raise ConfigError(f"evaluator.{name}: expected an integer >= {minimum}, got {value!r}")
