@@ -114,6 +114,11 @@ def test_a_lower_rate_never_lowers_the_error_on_average() -> None:
     # keeps 54 samples per revolution (about 5 across the contact patch), 150 Hz 16.
     spec = yaml.safe_load((ROOT / "studies" / "tiny.yaml").read_text())
     spec["data"]["n_samples"] = 512
+    # The nominal tire, where the only thing a lower rate removes is the curve itself.  Across
+    # the tire line the tread's pitch bursts and the road texture are broadband, and a lower
+    # rate filters them out too: there the error can fall with the rate (13.2 % validated at
+    # 2 kHz, 9.2 % at 150 Hz on this set), so the rate is a trade-off the search makes.
+    spec["data"]["tires"] = "nominal"
     config = parse_config(spec)
     signals, _ = pipeline.load_data(config)
     runs, _ = pipeline.sensitivity_runs(config)
