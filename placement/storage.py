@@ -1007,7 +1007,7 @@ def busy_message(spec: StorageSpec, fd: int) -> str:
     with contextlib.suppress(OSError, ValueError):
         text = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
     pid = int(text) if text.isdigit() else None
-    if pid is not None and _pid_alive(pid):
+    if pid is not None and pid_alive(pid):
         pids = _live_holders(pid)
         workers = f", workers {', '.join(map(str, pids[1:]))}" if len(pids) > 1 else ""
         who = f"another placement run (pid {pid}{workers}) is still running this study"
@@ -1018,7 +1018,8 @@ def busy_message(spec: StorageSpec, fd: int) -> str:
     return f"--storage {spec.display}: {who}; {fix}, or use PostgreSQL for several runs at once"
 
 
-def _pid_alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """Whether a process ``pid`` exists on this machine (one we may not signal counts as alive)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:

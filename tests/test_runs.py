@@ -35,7 +35,9 @@ N_SAMPLES = 256
 STUDY = {
     "name": "roundtrip",
     "seed": 3,
-    "data": {"source": "model", "design": {"name": "extended", "n": 40}, "n_samples": N_SAMPLES},
+    # The embedded model stands in for the user's FE solver, which runs the one nominal tire
+    # it is given: the model study must simulate that tire too for the two to agree exactly.
+    "data": {"source": "model", "design": {"name": "extended", "n": 40}, "n_samples": N_SAMPLES, "tires": "nominal"},
     "sensitivity": {
         "inputs": {
             "slip_ratio": {"distribution": "uniform", "low": 0.0, "high": 0.1},

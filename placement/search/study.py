@@ -27,7 +27,7 @@ from ..config import StudyConfig
 from ..errors import ConfigError
 from ..seeds import worker_seed
 from ..sensors import Placement, SensorCatalog, SensorSet
-from ..storage import ATTR_WORKER, StudyLock
+from ..storage import ATTR_WORKER, StudyLock, pid_alive
 from .objective import json_safe
 from .space import SearchSpace
 
@@ -241,15 +241,6 @@ def prepare_study(
 
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
 
 def local_owner_dead(t: FrozenTrial) -> bool:
     """A RUNNING trial whose worker ran on this machine and no longer exists."""
@@ -257,7 +248,7 @@ def local_owner_dead(t: FrozenTrial) -> bool:
     if not isinstance(owner, str) or owner.count(":") < 2:
         return False
     host, pid, _serial = owner.rsplit(":", 2)
-    return host == socket.gethostname() and pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid))
+    return host == socket.gethostname() and pid.isdigit() and int(pid) != os.getpid() and not pid_alive(int(pid))
 
 
 
