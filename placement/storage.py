@@ -72,6 +72,7 @@ from .errors import ConfigError, StorageFault
 __all__ = [
     "StorageSpec",
     "resolve",
+    "pid_alive",
     "mask_url",
     "redact",
     "open_storage",
