@@ -430,6 +430,9 @@ def test_ctrl_c_with_workers_is_one_line_and_a_second_run_names_the_live_pids(tm
     proc = subprocess.Popen(
         [sys.executable, "-m", "placement.run", *argv], cwd=tmp_path, env=env(PLACEMENT_TEST_TRIAL_DELAY_S="1"),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        # A run started in the background of a non-interactive shell inherits SIGINT ignored,
+        # and Python then keeps ignoring it: give the study Ctrl-C as a terminal would.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         journal = tmp_path / "r" / "study.journal"

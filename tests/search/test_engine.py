@@ -258,6 +258,9 @@ def test_an_interrupted_two_worker_run_counts_its_lost_trial_apart(tmp_path: Pat
         env=env,
         stderr=subprocess.PIPE,
         text=True,
+        # Started in the background of a non-interactive shell, pytest (and so the run)
+        # inherits SIGINT ignored: give the study Ctrl-C as a terminal would.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         deadline = time.monotonic() + 120
