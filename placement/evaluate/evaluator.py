@@ -181,7 +181,7 @@ class Evaluator:
         self._estimator = self._make_estimator(estimator)
         self._closed_form = s.fold_models == "pool" and bool(getattr(self._estimator, "closed_form_folds", False))
         self._scorer = PoolScorer(s, self._y, self._pool, self._val, self._splits, self._estimator, self._closed_form)
-        self._validation = BlockValidation(s, self._y, self._pool, self._val, self._splits, self._validation_seed(), self._scorer)
+        self._validation = BlockValidation(s, self._validation_seed(), self._scorer)
         self._selector = FeatureSelector(s, indices)
         self._measured = MeasuredFeatures(signals, self.catalog, s, self._pool, self._val, self._validation_seed())
         self._results: dict[str, EvaluationResult] = {}

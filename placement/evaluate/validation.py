@@ -36,17 +36,13 @@ class BlockValidation:
     ----------
     settings : EvaluatorSettings
         ``targets``, ``mre_threshold``, ``n_bootstrap`` and ``confidence`` are read.
-    y : ndarray, shape (n_conditions, n_targets)
-        The true forces (N) of every condition.
-    pool, val : ndarray of int
-        Row indices of the search pool and the validation block (may be empty).
-    splits : list of (ndarray, ndarray)
-        The pool's (train, test) splits; without a validation block their median
-        test size is the block size the pool interval predicts for.
     validation_seed : int
         Seed of the resamples (their own streams, shared by every set of the study).
     scorer : PoolScorer
-        Whose pool fits the validation block scores.
+        Whose pool fits the validation block scores; its true forces ``y`` (N), the
+        rows of the search pool and the validation block (``pool``, ``val``; the
+        block may be empty) and the pool's splits (without a validation block their
+        median test size is the block size the pool interval predicts for) are read.
 
     Attributes
     ----------
@@ -57,17 +53,13 @@ class BlockValidation:
     def __init__(
         self,
         settings: EvaluatorSettings,
-        y: np.ndarray,
-        pool: np.ndarray,
-        val: np.ndarray,
-        splits: list[tuple[np.ndarray, np.ndarray]],
         validation_seed: int,
         scorer: PoolScorer,
     ) -> None:
         self.settings = settings
-        self.y = y
-        self.pool = pool
-        self.val = val
+        # The scorer's arrays, not copies: the two must always read the same rows.
+        self.y, self.pool, self.val = scorer.y, scorer.pool, scorer.val
+        pool, val, splits = scorer.pool, scorer.val, scorer.splits
         self.scorer = scorer
         s = settings
         self.boot = None

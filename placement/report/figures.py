@@ -333,13 +333,18 @@ def plot_pareto(
     """
     plt = _pyplot()
     fig = pareto_figure(trials, pareto, baselines, budget=budget, title=title, validation=validation)
+    return _save(fig, path, plt)
+
+
+
+def _save(fig: Any, path: str | Path, plt: Any) -> Path:
+    """Write ``fig`` to ``path`` and close it, even when the write fails (no figure left open)."""
     path = Path(path)
     try:
         fig.savefig(path)
     finally:
         plt.close(fig)
     return path
-
 
 def plot_power(
     pareto: pd.DataFrame,
@@ -410,12 +415,7 @@ def plot_power(
     ax.set_xlabel("sensors' mean power [µW]")
     ax.set_ylabel("mean relative error over targets [%]" + (" (validated)" if validated else " (pool score)"))
     ax.set_title(title or "error against power")
-    path = Path(path)
-    try:
-        fig.savefig(path)
-    finally:
-        plt.close(fig)
-    return path
+    return _save(fig, path, plt)
 
 
 def position_type_counts(pareto: pd.DataFrame, *, types: Sequence[str], positions: Sequence[str] = POSITIONS) -> pd.DataFrame:
