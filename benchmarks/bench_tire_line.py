@@ -5,8 +5,12 @@ Runs ``studies/default.yaml`` (in-memory storage, no figures) in one process, pe
 1. ``data.tires: nominal`` (the one nominal tire, today's behaviour before issue 20) and
    ``data.tires`` as in the study file (each condition on its own tire of the line);
    for each: the front's validated errors and its ``keeps`` count (each study's own
-   ``transfer_verdict``), and how many front sets would keep on fresh tires of the
-   training line itself (the same rule, ``mre_transfer ≤ mre_validation_hi``), and
+   ``transfer_verdict``); on tires from twice the line's spread, how many front sets
+   lose nothing measurable against an estimator trained on those tires themselves
+   (``mre_transfer ≤ mre_transfer_matched_hi``, :func:`placement.robustness.matched_reference`
+   on the line study's design, the same reference for both studies' sets), and how many
+   stay inside their own validated interval (``mre_transfer ≤ mre_validation_hi``, the rule
+   before); how many would stay inside it on fresh tires of the training line itself, and
    with only the production spread or only the leak doubled;
 2. both fronts scored on held-out tires drawn from twice the line's spread (the
    stress test of a line study, :func:`placement.robustness.line_variants`, the same
@@ -15,11 +19,14 @@ Runs ``studies/default.yaml`` (in-memory storage, no figures) in one process, pe
    one half of the line's parameter space (wear < 0.5 and radial stiffness below
    nominal) and scored on the other half (wear ≥ 0.5, radial stiffness above nominal),
    against its validated error inside the training half;
-4. a structurally different tire as a stand-in for an independent tire model: the
-   embedded model with ``belt_tail_from_ring=False``, 50 tread pitches instead of 64
-   and an ISO 8608 class C road, across its own line.  A search on that tire gives its
-   best set per budget; each study's best set per budget is trained and validated on
-   that tire and its excess error over the other tire's own best is reported (%).
+4. two other tires as stand-ins for an independent tire model, each across its own
+   line: 1, the embedded model with ``belt_tail_from_ring=False``, 50 tread pitches
+   instead of 64 and an ISO 8608 class C road; 2, another construction (a stiffer,
+   lower sidewall: other contact-length and stiffness laws, less sidewall bulge and
+   roll, a slower belt tail, a flatter crown), 72 pitches, a class B–C road.  A search
+   on each tire gives its best set per budget; each study's best set per budget is
+   trained and validated on that tire and its excess error over the tire's own best is
+   reported (%), and their mean.
 
 Usage::
 
@@ -56,9 +63,27 @@ from placement.tire.variants import Tolerance
 
 ROOT = Path(__file__).resolve().parents[1]
 BUDGETS = (50.0, 100.0, 200.0)
-#: The stand-in for an independent tire: another belt tail, another tread pitch count, a rougher road.
-OTHER_MODEL = TireModel(belt_tail_from_ring=False)
-OTHER_DISTURBANCES = Disturbances(pitch_count=50, road_gd_n0_m3=(128e-6, 512e-6))
+#: Stand-ins for an independent tire, each a model and its disturbances: 1, another belt tail,
+#: another tread pitch count, a rougher road; 2, another construction (stiffer, lower sidewall).
+OTHERS: dict[str, tuple[TireModel, Disturbances]] = {
+    "1": (TireModel(belt_tail_from_ring=False), Disturbances(pitch_count=50, road_gd_n0_m3=(128e-6, 512e-6))),
+    "2": (
+        TireModel(
+            contact_length_load_exponent=0.55,
+            contact_length_pressure_exponent=-0.30,
+            radial_stiffness_pressure_exponent=0.70,
+            roll_coefficient=0.22,
+            shoulder_length_factor=0.8,
+            shoulder_deflection_factor=0.75,
+            sidewall_bulge_gain=0.30,
+            sidewall_meridian_length_m=0.075,
+            belt_tail_decay_per_m=9.0,
+            crown_transverse_radius_m=0.35,
+            relaxation_length_m=0.13,
+        ),
+        Disturbances(pitch_count=72, road_gd_n0_m3=(32e-6, 256e-6)),
+    ),
+}
 
 
 def configure(seed: int, trials: int | None, tires: Any, out: Path) -> StudyConfig:
@@ -154,11 +179,17 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
     low_signals = simulate_line(conditions, low, dist, rng=rng("low"), n_samples=line_cfg.data.n_samples)
     low_eval = make_evaluator(line_cfg, low_signals)
     high_variants = [rb.LineVariant(high, dist, s) for s in np.random.SeedSequence(seed + 1000).spawn(n_variants)]
-    other_signals = simulate_line(conditions, line, OTHER_DISTURBANCES, rng=rng("other"), n_samples=line_cfg.data.n_samples, model=OTHER_MODEL)
-    other_front, other_eval, _ = run(configure(seed, trials, None, tmp / f"other{seed}"), other_signals, OTHER_MODEL)
-    other_best = best_per_budget(other_front)
+    others = {}
+    for tag, (model, disturbances) in OTHERS.items():
+        # Tire 1 keeps its stream name from before tire 2 was added, so its numbers stay as they were.
+        signals = simulate_line(conditions, line, disturbances, rng=rng("other" if tag == "1" else f"other {tag}"), n_samples=line_cfg.data.n_samples, model=model)
+        front, evaluator, _ = run(configure(seed, trials, None, tmp / f"other{tag}{seed}"), signals, model)
+        others[tag] = (evaluator, best_per_budget(front))
 
     rows, budget_rows = [], []
+    every = sorted({k for front, _, _ in studies.values() for k in front["config_key"]})
+    stress = rb.stress_variant(line, dist.n_revolutions, study_seeds(seed)["stress_line"])
+    matched = rb.matched_reference(studies["line"][1], [rb.set_from_key(k) for k in every], stress)
     for name, (front, evaluator, wall) in studies.items():
         keys = list(front["config_key"])
         held = transfer_mean(evaluator, keys, wide)
@@ -172,6 +203,10 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
                 "front sets": len(front),
                 "validated MRE % (min / median / max)": "{:.2f} / {:.2f} / {:.2f}".format(*np.nanpercentile(front["mre_validation"], [0, 50, 100])),
                 "keeps": f"{int((front['transfer_verdict'] == 'keeps').sum())} / {len(front)}",
+                "2x: within trained-on-2x interval": f"{sum(held[k] <= matched[k]['mre_transfer_matched_hi'] for k in keys)} / {len(front)}",
+                "2x: within own validated interval": f"{int((np.array([held[k] for k in keys]) <= hi).sum())} / {len(front)}",
+                "2x trained on 2x: within own validated interval": f"{int((np.array([matched[k]['mre_transfer_matched'] for k in keys]) <= hi).sum())} / {len(front)}",
+                "2x / trained-on-2x (median)": float(np.nanmedian([held[k] / matched[k]["mre_transfer_matched"] for k in keys])),
                 "would keep on 1x-spread fresh tires": f"{int((np.array([fresh[k] for k in keys]) <= hi).sum())} / {len(front)}",
                 "keeps, 2x spread only / 2x leak only": f"{kept['spread']} / {kept['leak']}",
                 "2x-spread tires, MRE % (median)": float(np.nanmedian([held[k] for k in keys])),
@@ -183,8 +218,11 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
         for b, r in best.items():
             key = r["config_key"]
             own_half = float(low_eval.evaluate(rb.set_from_key(key)).metrics["mre_validation"])
-            on_other = float(other_eval.evaluate(rb.set_from_key(key)).metrics["mre_validation"])
-            ref = float(other_best[b]["mre_validation"]) if b in other_best else np.nan
+            excess = {}
+            for tag, (evaluator_o, best_o) in others.items():
+                on_other = float(evaluator_o.evaluate(rb.set_from_key(key)).metrics["mre_validation"])
+                ref = float(best_o[b]["mre_validation"]) if b in best_o else np.nan
+                excess[tag] = (on_other, ref, 100.0 * (on_other / ref - 1.0))
             budget_rows.append(
                 {
                     "seed": seed,
@@ -193,11 +231,13 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
                     "set": f"{r['description']} ({r['cost']:g} €)",
                     "validated %": float(r["mre_validation"]),
                     "2x-spread tires %": held[key],
+                    "trained on 2x %": matched[key]["mre_transfer_matched"],
                     "half A → A %": own_half,
                     "half A → B %": halves_score[key],
-                    "other tire %": on_other,
-                    "other tire's best %": ref,
-                    "excess %": 100.0 * (on_other / ref - 1.0),
+                    **{f"tire {t} %": v[0] for t, v in excess.items()},
+                    **{f"tire {t}'s best %": v[1] for t, v in excess.items()},
+                    **{f"excess {t} %": v[2] for t, v in excess.items()},
+                    "excess %": float(np.mean([v[2] for v in excess.values()])),
                 }
             )
     return {"studies": pd.DataFrame(rows), "budgets": pd.DataFrame(budget_rows)}
@@ -230,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
     print(markdown(pd.concat(budgets, ignore_index=True)))
     if len(args.seeds) > 1:
         b = pd.concat(budgets, ignore_index=True)
-        mean = b.groupby(["training", "budget €"], sort=False)[["validated %", "2x-spread tires %", "half A → B %", "excess %"]].mean().reset_index()
+        mean = b.groupby(["training", "budget €"], sort=False)[["validated %", "2x-spread tires %", "trained on 2x %", "half A → B %", *[f"excess {t} %" for t in OTHERS], "excess %"]].mean().reset_index()
         print("\n## Mean over seeds\n")
         print(markdown(mean))
     return 0

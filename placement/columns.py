@@ -62,6 +62,9 @@ ROBUSTNESS_COLUMNS: tuple[str, ...] = (
     "lost_worst",
     "mre_transfer",
     "mre_transfer_worst",
+    "mre_transfer_matched",
+    "mre_transfer_matched_lo",
+    "mre_transfer_matched_hi",
     "transfer_verdict",
 )
 

@@ -62,6 +62,20 @@ Another tire of the same line (:func:`transfer`)
     (:func:`line_variant_signals`), one child of the ``tire_variants`` stream per
     variant.  ``robustness.spread`` is not used there.
 
+    A wider line is a harder population for any estimator, not only for one trained
+    on the narrower line: with stiffnesses ±10 % the module cannot tell a stiffer tire
+    under more load from a softer one under less.  So a line study's verdict compares
+    the stress test with what an estimator trained on the stress test's own tires
+    reaches (:func:`matched_reference`: the whole training design simulated again on
+    tires of the widened line, from the ``stress_line`` seed stream, and the set
+    selected, fitted and validated on it exactly as in the study):
+    ``mre_transfer_matched`` with its interval.  ``keeps``: ``mre_transfer ≤
+    mre_transfer_matched_hi``, the set loses nothing measurable by having been trained
+    on the narrower line; ``line-fit``: it loses more, it was fitting the training
+    line's own tires.  A nominal study keeps ``mre_transfer ≤ mre_validation_hi``:
+    each of its variants is one whole tire, which an estimator trained on it learns
+    about as well as the nominal one (README, "Training across the tire line").
+
     With ``n_revolutions`` passages averaged into each curve (``data.tires``) the
     rate of :func:`update_hz` is divided by ``n_revolutions``.
 """
@@ -106,6 +120,8 @@ __all__ = [
     "widened_line",
     "line_variants",
     "line_variant_signals",
+    "stress_variant",
+    "matched_reference",
     "SearchExtras",
     "annotate",
     "annotate_front_and_baselines",
@@ -329,6 +345,39 @@ def line_variant_signals(signals: Any, rows: np.ndarray, variant: LineVariant, *
     return dataclasses.replace(signals, values=values, forces=forces, derived=derived, conditions=cond, tires=tires.astype(str), meta=meta)
 
 
+def stress_variant(line: TireLine, n_revolutions: int, seed: int) -> LineVariant:
+    """The stress test's population for :func:`matched_reference`: twice the spread, disturbances on, one stream."""
+    return LineVariant(widened_line(line), Disturbances(n_revolutions=int(n_revolutions)), np.random.SeedSequence(int(seed)))
+
+
+def matched_reference(evaluator: Any, sensor_sets: Iterable[SensorSet], variant: LineVariant, *, model: Any = None) -> dict[str, dict[str, float]]:
+    """What an estimator trained on the stress test's own tires reaches, per set (%).
+
+    Every condition of ``evaluator``'s design (pool and validation block) is simulated
+    again, each on a fresh tire of ``variant.line`` (:func:`line_variant_signals`), and
+    each set is selected, fitted on that pool and validated on that validation block
+    with the study's settings (:meth:`placement.evaluate.Evaluator.refit_on`): the
+    same conditions, splits and noise streams, other tires.
+
+    Returns
+    -------
+    dict
+        ``{set key: {"mre_transfer_matched": ..., "mre_transfer_matched_lo": ..., "mre_transfer_matched_hi": ...}}``;
+        NaN without a validation block.
+    """
+    sets = {s.key: s for s in sensor_sets}
+    nan = {"mre_transfer_matched": math.nan, "mre_transfer_matched_lo": math.nan, "mre_transfer_matched_hi": math.nan}
+    if not sets or not evaluator.validation.size:
+        return {k: dict(nan) for k in sets}
+    signals = line_variant_signals(evaluator.signals, np.arange(len(evaluator.signals)), variant, model=model)
+    reference = evaluator.refit_on(signals)
+    out = {}
+    for k, s in sets.items():
+        m = reference.evaluate(s).metrics
+        out[k] = {c: float(m.get(c.replace("transfer_matched", "validation"), math.nan)) for c in nan}
+    return out
+
+
 def _variant_scores(evaluator: Any, sets: Mapping[str, SensorSet], variant: Any, model: Any) -> list[float]:
     """Every set's transfer MRE (%) on one variant: its validation block simulated, measured and scored."""
     if isinstance(variant, LineVariant):
@@ -496,15 +545,20 @@ def annotate(
     model: Any = None,
     progress: Callable[[str], None] | None = None,
     scores: Mapping[str, Mapping[str, float]] | None = None,
+    matched: Mapping[str, Mapping[str, float]] | None = None,
     n_revolutions: int = 1,
 ) -> pd.DataFrame:
     """``frame`` (pareto.csv or baselines.csv) with :data:`ROBUSTNESS_COLUMNS` filled per row.
 
-    ``transfer_verdict`` is ``keeps`` where the mean transfer error stays within the
-    set's validated interval (``mre_transfer ≤ mre_validation_hi``), ``nominal-fit``
-    where it does not (the set was fitting the tires it was trained on), empty without variants.
-    ``scores`` are :func:`transfer`'s results on these ``variants`` for (at least)
-    the frame's sets, when computed already; by default they are computed here.
+    ``transfer_verdict``, empty without variants: with ``matched`` (a line study,
+    :func:`matched_reference`'s results for the frame's sets) ``keeps`` where the mean
+    transfer error is within the interval an estimator trained on the stress test's own
+    tires reaches (``mre_transfer ≤ mre_transfer_matched_hi``), ``line-fit`` where it is
+    not (the set was fitting the training line's tires); without it (a nominal study)
+    ``keeps`` where it stays within the set's validated interval (``mre_transfer ≤
+    mre_validation_hi``), ``nominal-fit`` where it does not.  ``scores`` are
+    :func:`transfer`'s results on these ``variants`` for (at least) the frame's sets,
+    when computed already; by default they are computed here.
     """
     out = frame.copy()
     for c in ROBUSTNESS_COLUMNS:
@@ -527,10 +581,16 @@ def annotate(
         for i, s in sets.items():
             out.at[i, "mre_transfer"] = scores[s.key]["mre_transfer"]
             out.at[i, "mre_transfer_worst"] = scores[s.key]["mre_transfer_worst"]
-            hi = float(pd.to_numeric(out.at[i, "mre_validation_hi"], errors="coerce")) if "mre_validation_hi" in out.columns else math.nan
+            if matched is not None:
+                for c, v in matched[s.key].items():
+                    out.at[i, c] = v
+                hi, fit = matched[s.key]["mre_transfer_matched_hi"], "line-fit"
+            else:
+                hi = float(pd.to_numeric(out.at[i, "mre_validation_hi"], errors="coerce")) if "mre_validation_hi" in out.columns else math.nan
+                fit = "nominal-fit"
             t = scores[s.key]["mre_transfer"]
             if math.isfinite(hi) and math.isfinite(t):
-                out.at[i, "transfer_verdict"] = "keeps" if t <= hi else "nominal-fit"
+                out.at[i, "transfer_verdict"] = "keeps" if t <= hi else fit
     return out
 
 
@@ -573,7 +633,7 @@ def annotate_front_and_baselines(
         variants = draw_variants(config.robustness.tolerances(), n, study_seeds(config.seed)["tire_variants"])
     speed = float(config.search.update_speed_kmh)
     n_rev = config.data.n_revolutions
-    scores = None
+    scores = matched = None
     if variants:
         # One pass over the variants for the front and the baselines together: each variant
         # is simulated and its validation block measured once.
@@ -582,9 +642,14 @@ def annotate_front_and_baselines(
             if log:
                 log(f"robustness: {len(variants)} tire variants x {len(union)} sets")
             scores = transfer(evaluator, union.values(), variants, processes=available_cores())
-    pareto = annotate(pareto, evaluator, speed_kmh=speed, variants=variants, scores=scores, n_revolutions=n_rev)
+            if line is not None:
+                if log:
+                    log(f"robustness: the design on tires of twice the spread, {len(union)} sets trained on them")
+                matched = matched_reference(evaluator, union.values(), stress_variant(line[0], n_rev, study_seeds(config.seed)["stress_line"]))
+    kw = dict(speed_kmh=speed, variants=variants, scores=scores, matched=matched, n_revolutions=n_rev)
+    pareto = annotate(pareto, evaluator, **kw)
     if len(baselines):
-        baselines = annotate(baselines, evaluator, speed_kmh=speed, variants=variants, scores=scores, n_revolutions=n_rev)
+        baselines = annotate(baselines, evaluator, **kw)
     tolerances = widened_line(line[0]).spread if line is not None else config.robustness.tolerances()
     facts = {
         "speed_kmh": speed,

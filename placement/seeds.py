@@ -20,8 +20,10 @@ __all__ = ["STREAMS", "study_seeds", "worker_seed"]
 #: ``sampler``: the outer loop's sampler (a one-process run, and worker 0 of a
 #: parallel one); ``workers``: the parent of the samplers of workers 1, 2, … (one
 #: child each); ``tire_line``: the tires of the line and their disturbances, one per
-#: condition (``placement.tire.simulate_line``).
-STREAMS: tuple[str, ...] = ("design", "evaluation", "validation", "tire_variants", "sampler", "workers", "tire_line")
+#: condition (``placement.tire.simulate_line``); ``stress_line``: the training design
+#: simulated again on tires of the transfer stress test's wider line, for the error an
+#: estimator trained on those tires reaches (``placement.robustness.matched_reference``).
+STREAMS: tuple[str, ...] = ("design", "evaluation", "validation", "tire_variants", "sampler", "workers", "tire_line", "stress_line")
 
 
 def study_seeds(seed: int) -> dict[str, int]:

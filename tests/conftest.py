@@ -53,6 +53,21 @@ def tiny_study(
     return path
 
 
+def tiny_spec(**changes: object) -> dict:
+    """``studies/tiny.yaml`` as a mapping with top-level ``changes``, no figures (seconds per run)."""
+    spec = yaml.safe_load((ROOT / "studies" / "tiny.yaml").read_text())
+    spec["report"] = {"figures": False, "signals": False}
+    spec.update(changes)
+    return spec
+
+
+def write_study(folder: Path, content: dict | str, name: str = "study.yaml") -> Path:
+    """``content`` (a mapping, or a study file's text as it is) written to ``folder / name``."""
+    path = folder / name
+    path.write_text(content if isinstance(content, str) else yaml.safe_dump(content, sort_keys=False), encoding="utf-8")
+    return path
+
+
 def run_cli(*args: str) -> tuple[int, str]:
     """``placement.run.main`` in-process without a progress bar: (exit status, stdout + stderr)."""
     from placement.run import main

@@ -19,29 +19,15 @@ import numpy as np
 import optuna
 import pandas as pd
 import pytest
-import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+
+from conftest import tiny_spec, write_study
 
 from placement.errors import ConfigError
 from placement.storage import StorageSpec, check_storage, load_check, resolve
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = ROOT / "studies" / "tiny.yaml"
-
-
-def tiny_spec(**changes: object) -> dict:
-    """studies/tiny.yaml with top-level changes, no figures."""
-    spec = yaml.safe_load(TINY.read_text())
-    spec["report"] = {"figures": False, "signals": False}
-    spec.update(changes)
-    return spec
-
-
-def write_study(folder: Path, content: dict, name: str = "study.yaml") -> Path:
-    path = folder / name
-    path.write_text(yaml.safe_dump(content, sort_keys=False), encoding="utf-8")
-    return path
 
 
 def env(**extra: str) -> dict[str, str]:

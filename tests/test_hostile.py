@@ -23,30 +23,17 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from conftest import tiny_spec, write_study
+
 from placement import outputs
 from placement.config import LIMITS, config_warnings, load_config, parse_config
 from placement.errors import ConfigError, DataError
 from placement.run import main
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = ROOT / "studies" / "tiny.yaml"
 
 
 # --------------------------------------------------------------------- helpers
-
-
-def tiny_spec(**changes: object) -> dict:
-    """studies/tiny.yaml with top-level changes, no figures (seconds per run)."""
-    spec = yaml.safe_load(TINY.read_text())
-    spec["report"] = {"figures": False, "signals": False}
-    spec.update(changes)
-    return spec
-
-
-def write_study(folder: Path, content: dict | str, name: str = "study.yaml") -> Path:
-    path = folder / name
-    path.write_text(content if isinstance(content, str) else yaml.safe_dump(content, sort_keys=False), encoding="utf-8")
-    return path
 
 
 def snapshot(folder: Path) -> dict[str, int]:

@@ -154,6 +154,66 @@ def test_the_transfer_draws_fresh_tires_from_twice_the_spread() -> None:
     np.testing.assert_array_equal(again.values, out.values)
 
 
+EXTENDED = {"name": "t", "targets": ["Fx", "Fy", "Fz"], "data": {"design": {"name": "extended", "n": 64}, "n_samples": 256}, "sensitivity": {"selection": "none"}}
+STRESS_SETS = (
+    SensorSet((Placement("sidewall_l", "strain_gauge", (2,), 1), Placement("rim_r", "strain_gauge", (2,), 1))),
+    SensorSet((Placement("crown", "accelerometer", (1, 3), 1),)),
+    SensorSet((Placement("sidewall_r", "accelerometer", (1, 3), 1),)),
+)
+
+
+def _line_and_nominal_evaluators():
+    out = {}
+    for name, tires in (("line", None), ("nominal", "nominal")):
+        config = parse_config({**EXTENDED, "data": {**EXTENDED["data"], **({"tires": tires} if tires else {})}})
+        signals, _ = load_data(config)
+        out[name] = build_evaluator(config, signals, None)
+    return out
+
+
+def test_the_matched_reference_trains_and_validates_on_fresh_tires_of_twice_the_spread() -> None:
+    ev = _line_and_nominal_evaluators()["line"]
+    line, dist = parse_config(EXTENDED).data.tire_line()
+    variant = rb.stress_variant(line, dist.n_revolutions, 11)
+    assert variant.line == rb.widened_line(line) and variant.disturbances == Disturbances(n_revolutions=8)
+    matched = rb.matched_reference(ev, STRESS_SETS, variant)
+    # The same numbers as the study's inner loop run by hand on the whole design simulated again.
+    signals = rb.line_variant_signals(ev.signals, np.arange(len(ev.signals)), rb.stress_variant(line, dist.n_revolutions, 11))
+    assert not set(signals.tires) & set(ev.signals.tires) and len(set(signals.tires)) == len(signals)
+    wide = signals.meta["transfer_line"]["line"]["spread"]
+    assert {k: (v["low"], v["high"]) for k, v in wide.items()} == pytest.approx({k: (2 * t.low, 2 * t.high) for k, t in line.spread.items()})
+    by_hand = Evaluator(signals, ev.catalog, ev.settings)
+    for s in STRESS_SETS:
+        m = by_hand.evaluate(s).metrics
+        assert matched[s.key] == {
+            "mre_transfer_matched": m["mre_validation"],
+            "mre_transfer_matched_lo": m["mre_validation_lo"],
+            "mre_transfer_matched_hi": m["mre_validation_hi"],
+        }
+        assert matched[s.key]["mre_transfer_matched_lo"] < matched[s.key]["mre_transfer_matched"] < matched[s.key]["mre_transfer_matched_hi"]
+
+
+def test_the_line_verdict_flags_an_estimator_fitted_to_narrower_tires() -> None:
+    evs = _line_and_nominal_evaluators()
+    line, dist = parse_config(EXTENDED).data.tire_line()
+    variants = rb.line_variants(line, dist.n_revolutions, 4, seed=3)
+    # What a set can reach on the stress test's tires is the set's, whatever it was trained on.
+    matched = rb.matched_reference(evs["line"], STRESS_SETS, rb.stress_variant(line, dist.n_revolutions, 11))
+    frame = pd.DataFrame({"config_key": [s.key for s in STRESS_SETS], "mre_validation_hi": np.nan})
+    verdicts = {}
+    for name, ev in evs.items():
+        scores = rb.transfer(ev, STRESS_SETS, variants)
+        out = rb.annotate(frame, ev, variants=variants, scores=scores, matched=matched, n_revolutions=8)
+        for c in ("mre_transfer_matched", "mre_transfer_matched_lo", "mre_transfer_matched_hi"):
+            assert out[c].tolist() == [matched[s.key][c] for s in STRESS_SETS]
+        rule = np.where(out["mre_transfer"] <= out["mre_transfer_matched_hi"], "keeps", "line-fit")
+        assert out["transfer_verdict"].tolist() == rule.tolist()
+        verdicts[name] = out["transfer_verdict"].tolist()
+    # Trained on the one nominal tire, every set loses far more on the wide line than the line's own training reaches.
+    assert verdicts["nominal"] == ["line-fit"] * 3
+    assert "keeps" in verdicts["line"]
+
+
 # ----------------------------------------------------------------- studies
 
 

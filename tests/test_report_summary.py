@@ -212,3 +212,35 @@ def test_short_names_follow_cost_and_survive_a_resort() -> None:
     pareto = pareto_frame(raw, objectives=["cost", "mre"])
     assert list(pareto["short_name"]) == [f"P{i}" for i in range(1, len(pareto) + 1)]
     assert list(pareto.columns[:4]) == ["rank", "short_name", "number", "cost"]
+
+
+def test_a_line_study_says_its_stress_test_is_judged_against_sets_trained_on_those_tires() -> None:
+    from placement.report.summary import robustness_section
+
+    front = pd.DataFrame(
+        {
+            "short_name": ["P1", "P2"],
+            "cost": [14.0, 28.0],
+            "mre_validation": [3.9, 2.5],
+            "update_hz": [1.8, 1.8],
+            "mre_one_lost": [np.inf, 4.0],
+            "mre_one_lost_mean": [np.inf, 3.5],
+            "lost_worst": ["a", "b"],
+            "mre_transfer": [5.8, 4.9],
+            "mre_transfer_worst": [7.3, 5.1],
+            "mre_transfer_matched": [5.6, 3.1],
+            "mre_transfer_matched_lo": [4.6, 2.6],
+            "mre_transfer_matched_hi": [6.7, 3.6],
+            "transfer_verdict": ["keeps", "line-fit"],
+        }
+    )
+    facts = {"variants": 8, "transfer": "", "spread": {"radial_stiffness_N_per_m": (-0.1, 0.1)}, "line": {"factor": 2.0, "leak": (-0.1, 0.0)}, "n_revolutions": 8}
+    text = "\n".join(robustness_section(front, pd.DataFrame(), facts))
+    assert "`mre_transfer_matched` [95 %]" in text and "*line-fit*" in text
+    assert "| twice the spread (mean / worst) | trained on those tires [95 %] | verdict |" in text
+    assert "| 5.80 % / 7.30 % | 5.60 % [4.60–6.70] | keeps |" in text
+    assert "tires of twice the spread: P1; fitting the training line's own tires: P2." in text
+    nominal = {**facts, "line": None}
+    text = "\n".join(robustness_section(front.assign(transfer_verdict=["keeps", "nominal-fit"]), pd.DataFrame(), nominal))
+    assert "trained on those tires" not in text and "| other tire (mean / worst) | verdict |" in text
+    assert "on the other tires: P1; fitting the nominal tire: P2." in text

@@ -128,13 +128,14 @@ def test_switching_a_disturbance_off_leaves_the_tire_draws_alone():
     pd.testing.assert_frame_equal(a[cols], b[cols])
 
 
-def test_seed_stream_added_last_leaves_the_others():
-    assert STREAMS[-1] == "tire_line"
+def test_seed_streams_added_last_leave_the_others():
+    assert STREAMS[-2:] == ("tire_line", "stress_line")
     children = np.random.SeedSequence(123).spawn(6)
     old = {name: int(ch.generate_state(1)[0]) for name, ch in zip(STREAMS[:6], children)}
     seeds = study_seeds(123)
     assert {k: seeds[k] for k in old} == old
     assert seeds["tire_line"] not in old.values()
+    assert seeds["stress_line"] not in {**old, "tire_line": seeds["tire_line"]}.values()
 
 
 def test_tire_labels_survive_save_load_and_subset(tmp_path):

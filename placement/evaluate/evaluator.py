@@ -182,6 +182,7 @@ class Evaluator:
         self._closed_form = s.fold_models == "pool" and bool(getattr(self._estimator, "closed_form_folds", False))
         self._scorer = PoolScorer(s, self._y, self._pool, self._val, self._splits, self._estimator, self._closed_form)
         self._validation = BlockValidation(s, self._validation_seed(), self._scorer)
+        self._indices = indices
         self._selector = FeatureSelector(s, indices)
         self._measured = MeasuredFeatures(signals, self.catalog, s, self._pool, self._val, self._validation_seed())
         self._results: dict[str, EvaluationResult] = {}
@@ -389,6 +390,22 @@ class Evaluator:
         source = Evaluator(signals, self.catalog, replace(self.settings, selection="none", threads=1), estimator=self._estimator)
         source._measured.rows_read = self._val.copy()
         return source
+
+    def refit_on(self, signals: Signals) -> "Evaluator":
+        """This study's inner loop on other signals: the same catalog, settings, indices and estimator.
+
+        Unlike :meth:`with_signals` the returned evaluator is complete: it selects,
+        fits on its own pool and validates on its own validation block, so its
+        ``mre_validation`` is what an estimator trained on ``signals`` reaches (e.g. the
+        design simulated on the tires of a wider line: the matched reference of the
+        transfer stress test, :func:`placement.robustness.matched_reference`).
+
+        Raises
+        ------
+        ConfigError, DataError
+            As the constructor does for ``signals``.
+        """
+        return Evaluator(signals, self.catalog, self.settings, indices=self._indices, estimator=self._estimator)
 
     def score_on(self, sensor_set: SensorSet, source: "Evaluator") -> dict[str, float]:
         """The set's estimator, fitted on this pool, scored on ``source``'s validation block.

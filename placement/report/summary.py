@@ -550,8 +550,10 @@ def robustness_section(front: pd.DataFrame, baselines: pd.DataFrame, facts: Mapp
             f"- **Tires from twice the spread** `mre_transfer` (mean over {facts.get('variants')} draws) and `mre_transfer_worst`: a stress "
             f"test beyond the training line: the validation conditions simulated again, each on a fresh tire drawn from {_num(wide['factor']):g}× "
             f"the training tolerances ({parts}; leak {_num(wide['leak'][0]):+.0%}..{_num(wide['leak'][1]):+.0%}; wear and temperature as trained), "
-            "every disturbance on, same sensor noise, scored with the estimator trained across the line. *keeps*: the mean stays inside the "
-            "set's validated 95 % interval; *nominal-fit*: it does not."
+            "every disturbance on, same sensor noise, scored with the estimator trained across the line. A wider line is harder for any "
+            "estimator, so the reference is `mre_transfer_matched` [95 %]: the same set selected, trained and validated on the whole design "
+            "simulated again on tires of that wider line. *keeps*: the mean stress-test error is inside that interval (training on the "
+            "narrower line costs nothing measurable); *line-fit*: it is not (the set was fitting the training line's own tires)."
         )
     else:
         spread = facts.get("spread") or {}
@@ -585,18 +587,22 @@ def robustness_section(front: pd.DataFrame, baselines: pd.DataFrame, facts: Mapp
                 "one lost (mean)": _lost_text(r.get("mre_one_lost_mean")),
             }
             if not why:
-                row["other tire (mean / worst)"] = f"{_pct(r.get('mre_transfer'))} / {_pct(r.get('mre_transfer_worst'))}"
+                other = "twice the spread (mean / worst)" if facts.get("line") else "other tire (mean / worst)"
+                row[other] = f"{_pct(r.get('mre_transfer'))} / {_pct(r.get('mre_transfer_worst'))}"
+                if facts.get("line"):
+                    row["trained on those tires [95 %]"] = _pct_ci(r.get("mre_transfer_matched"), r.get("mre_transfer_matched_lo"), r.get("mre_transfer_matched_hi"))
                 row["verdict"] = r.get("transfer_verdict", "")
             rows.append(row)
     if rows:
         lines.append(_md_table(pd.DataFrame(rows)))
     if not why and not front.empty and "transfer_verdict" in front.columns:
         keeps = [str(n) for n, v in zip(front["short_name"], front["transfer_verdict"]) if v == "keeps"]
-        fits = [str(n) for n, v in zip(front["short_name"], front["transfer_verdict"]) if v == "nominal-fit"]
-        # A line study's verdict is on twice its spread: nominal-fit there means fitted to the line's own spread.
-        misfit = "fitting the training line's spread only" if facts.get("line") else "fitting the nominal tire"
+        fits = [str(n) for n, v in zip(front["short_name"], front["transfer_verdict"]) if v in ("nominal-fit", "line-fit")]
+        # A line study's verdict is on twice its spread: line-fit there means fitted to the line's own tires.
+        misfit = "fitting the training line's own tires" if facts.get("line") else "fitting the nominal tire"
+        kept = "Front sets that lose nothing measurable on tires of twice the spread" if facts.get("line") else "Front sets that keep their accuracy on the other tires"
         lines += [
-            f"Front sets that keep their accuracy on the other tires: {', '.join(keeps) or 'none'}; "
+            f"{kept}: {', '.join(keeps) or 'none'}; "
             f"{misfit}: {', '.join(fits) or 'none'}.",
             "",
         ]
