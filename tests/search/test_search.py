@@ -370,3 +370,26 @@ def test_mask_url_masks_passwords() -> None:
     shown = mask_url("postgresql+psycopg2://user:secret@db.example:5432/studies")
     assert "secret" not in shown and "user" in shown and "db.example" in shown
     assert mask_url("sqlite:////tmp/a.db") == "sqlite:////tmp/a.db"
+
+
+def _fingerprint(config) -> str:
+    return search.config_fingerprint(config, search.SearchSpace.from_config(config.space))
+
+
+def test_data_tires_written_out_at_its_default_is_the_study_without_the_key() -> None:
+    import yaml
+
+    from placement.config import TiresConfig, load_config
+
+    root = Path(__file__).resolve().parents[2]
+    written = yaml.safe_load(yaml.safe_dump(TiresConfig().model_dump()))  # as a study file spells it
+    bare = parse_config({"name": "t"}, check_data=False)
+    assert _fingerprint(bare) == _fingerprint(parse_config({"name": "t", "data": {"tires": written}}, check_data=False))
+    assert _fingerprint(bare) != _fingerprint(parse_config({"name": "t", "data": {"tires": {**written, "spread": {}}}}, check_data=False))
+    assert _fingerprint(bare) != _fingerprint(parse_config({"name": "t", "data": {"tires": "nominal"}}, check_data=False))
+    dataset = {"name": "t", "data": {"source": "dataset", "path": "tire.npz"}, "sensitivity": {"source": "model"}}
+    with_key = {**dataset, "data": {**dataset["data"], "tires": "nominal"}}
+    assert _fingerprint(parse_config(dataset, check_data=False)) == _fingerprint(parse_config(with_key, check_data=False))
+    # The shipped studies keep the fingerprints they were stored with, so results/ of the release before resume.
+    assert _fingerprint(load_config(root / "studies" / "default.yaml")) == "5afe892300a9c69a"
+    assert _fingerprint(load_config(root / "studies" / "paper.yaml")) == "0a47702da585153e"
