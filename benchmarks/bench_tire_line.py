@@ -26,7 +26,13 @@ Runs ``studies/default.yaml`` (in-memory storage, no figures) in one process, pe
    roll, a slower belt tail, a flatter crown), 72 pitches, a class B–C road.  A search
    on each tire gives its best set per budget; each study's best set per budget is
    trained and validated on that tire and its excess error over the tire's own best is
-   reported (%), and their mean.
+   reported (%), and their mean; 3, a wider tread (wider belt and footprint, another
+   footprint-width law, a shorter belt-tail wave), 60 pitches, a class A–B road;
+5. with ``--constructions K``, an experiment: the training design spread over ``K``
+   constructions of the embedded model (each condition on one of them, each across
+   its own line; the structural laws of :data:`CONSTRUCTION_KNOBS` drawn uniformly
+   within their stated relative ranges, which tire 2 sits near the edge of and tires
+   1 and 3 lie outside), its best set per budget scored on the other tires.
 
 Usage::
 
@@ -42,6 +48,7 @@ import argparse
 import contextlib
 import dataclasses
 import io
+import math
 import tempfile
 import time
 import warnings
@@ -54,6 +61,7 @@ import pandas as pd
 from placement import pipeline as pl
 from placement import robustness as rb
 from placement.config import StudyConfig, load_config
+from placement.data import concat
 from placement.errors import PlacementWarning
 from placement.evaluate import feature_indices
 from placement.fitting import available_cores
@@ -83,7 +91,44 @@ OTHERS: dict[str, tuple[TireModel, Disturbances]] = {
         ),
         Disturbances(pitch_count=72, road_gd_n0_m3=(32e-6, 256e-6)),
     ),
+    "3": (
+        TireModel(
+            tread_width_m=0.195,
+            contact_width_m=0.182,
+            contact_width_load_exponent=0.25,
+            belt_width_m=0.18,
+            belt_tail_wavenumber_per_m=18.0,
+            smoothing_m=0.004,
+            shoulder_radius_m=0.295,
+        ),
+        Disturbances(pitch_count=60, road_gd_n0_m3=(16e-6, 64e-6)),
+    ),
 }
+#: Structural laws a spread over constructions varies (``--constructions``), relative half-ranges.
+CONSTRUCTION_KNOBS: dict[str, float] = {
+    "contact_length_load_exponent": 0.15,
+    "contact_length_pressure_exponent": 0.30,
+    "radial_stiffness_pressure_exponent": 0.25,
+    "roll_coefficient": 0.35,
+    "shoulder_length_factor": 0.10,
+    "shoulder_deflection_factor": 0.15,
+    "sidewall_bulge_gain": 0.35,
+    "sidewall_meridian_length_m": 0.15,
+    "belt_tail_decay_per_m": 0.35,
+    "crown_transverse_radius_m": 0.30,
+    "relaxation_length_m": 0.30,
+}
+
+
+def constructions(k: int, seed: int) -> list[TireModel]:
+    """``k`` constructions of the embedded model, :data:`CONSTRUCTION_KNOBS` drawn uniformly."""
+    r, base = np.random.default_rng(seed), TireModel()
+    out = []
+    for _ in range(k):
+        kw = {n: getattr(base, n) * (1.0 + r.uniform(-h, h)) for n, h in CONSTRUCTION_KNOBS.items()}
+        kw["shoulder_length_factor"] = min(kw["shoulder_length_factor"], 1.0)
+        out.append(TireModel(**kw))
+    return out
 
 
 def configure(seed: int, trials: int | None, tires: Any, out: Path) -> StudyConfig:
@@ -153,7 +198,7 @@ def halves(line: TireLine) -> tuple[TireLine, TireLine]:
     return low, high
 
 
-def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[str, Any]:
+def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path, n_constructions: int = 0) -> dict[str, Any]:
     line_cfg = configure(seed, trials, None, tmp / f"line{seed}")
     nominal_cfg = configure(seed, trials, "nominal", tmp / f"nominal{seed}")
     line, dist = line_cfg.data.tire_line()
@@ -196,6 +241,14 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
         fresh = transfer_mean(evaluator, keys, same)
         hi = front["mre_validation_hi"].to_numpy(dtype=float)
         kept = {part: int((np.array([v[k] for k in keys]) <= hi).sum()) for part, v in ((p, transfer_mean(evaluator, keys, vs)) for p, vs in alone.items())}
+        # A nominal study's own rule asks its variant tires (whole tires of robustness.spread) for the
+        # nominal tire's interval: how well each set learns such a tire when trained on it itself.
+        learnable = math.nan
+        if name == "nominal":
+            tires = rb.draw_variants(nominal_cfg.robustness.tolerances(), 4, study_seeds(seed)["tire_variants"])
+            refs = [evaluator.refit_on(rb.variant_signals(evaluator.signals, np.arange(len(evaluator.signals)), d)) for d in tires]
+            own = front["mre_validation"].to_numpy(dtype=float)
+            learnable = float(np.nanmedian([np.median([r.evaluate(rb.set_from_key(k)).metrics["mre_validation"] for r in refs]) / v for k, v in zip(keys, own)]))
         rows.append(
             {
                 "seed": seed,
@@ -210,6 +263,7 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
                 "would keep on 1x-spread fresh tires": f"{int((np.array([fresh[k] for k in keys]) <= hi).sum())} / {len(front)}",
                 "keeps, 2x spread only / 2x leak only": f"{kept['spread']} / {kept['leak']}",
                 "2x-spread tires, MRE % (median)": float(np.nanmedian([held[k] for k in keys])),
+                "variant tire trained on itself / validated (median)": learnable,
                 "wall s": wall,
             }
         )
@@ -240,7 +294,26 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path) -> dict[
                     "excess %": float(np.mean([v[2] for v in excess.values()])),
                 }
             )
-    return {"studies": pd.DataFrame(rows), "budgets": pd.DataFrame(budget_rows)}
+    construction_rows = []
+    if n_constructions:
+        # Each condition on one of the constructions, each across its own line (no transfer: these tires have no one line to widen).
+        assign = np.random.default_rng(seed + 77).integers(0, n_constructions, len(conditions))
+        parts = []
+        for j, model in enumerate(constructions(n_constructions, seed + 99)):
+            idx = np.flatnonzero(assign == j)
+            if idx.size:
+                parts.append((f"c{j}", simulate_line(conditions.iloc[idx].reset_index(drop=True), line, dist, rng=rng(f"constr {j}"), n_samples=line_cfg.data.n_samples, model=model)))
+        cfg = configure(seed, trials, None, tmp / f"constr{seed}")
+        cfg = cfg.model_copy(update={"robustness": cfg.robustness.model_copy(update={"variants": 0})})
+        front, _, _ = run(cfg, concat(parts))
+        for b, r in best_per_budget(front).items():
+            row = {"seed": seed, "training": f"{n_constructions} constructions", "budget €": f"≤{b:g}", "set": f"{r['description']} ({r['cost']:g} €)", "validated %": float(r["mre_validation"])}
+            for tag, (evaluator_o, best_o) in others.items():
+                on_other = float(evaluator_o.evaluate(rb.set_from_key(r["config_key"])).metrics["mre_validation"])
+                row[f"excess {tag} %"] = 100.0 * (on_other / float(best_o[b]["mre_validation"]) - 1.0) if b in best_o else np.nan
+            row["excess %"] = float(np.mean([row[f"excess {t} %"] for t in others]))
+            construction_rows.append(row)
+    return {"studies": pd.DataFrame(rows), "budgets": pd.DataFrame(budget_rows), "constructions": pd.DataFrame(construction_rows)}
 
 
 def markdown(frame: pd.DataFrame) -> str:
@@ -255,14 +328,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--trials", type=int, default=None, help="trials per search (default: the study file's)")
     parser.add_argument("--variants", type=int, default=8, help="draws of held-out tires per check")
+    parser.add_argument("--constructions", type=int, default=0, help="also train across this many constructions (an experiment; 0: off)")
     args = parser.parse_args(argv)
-    studies, budgets = [], []
+    studies, budgets, built = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in args.seeds:
             t0 = time.perf_counter()
-            out = one_seed(seed, args.trials, args.variants, Path(tmp))
+            out = one_seed(seed, args.trials, args.variants, Path(tmp), args.constructions)
             studies.append(out["studies"])
             budgets.append(out["budgets"])
+            built.append(out["constructions"])
             print(f"seed {seed}: {time.perf_counter() - t0:.0f} s", flush=True)
     print("\n## Fronts\n")
     print(markdown(pd.concat(studies, ignore_index=True)))
@@ -273,6 +348,14 @@ def main(argv: list[str] | None = None) -> int:
         mean = b.groupby(["training", "budget €"], sort=False)[["validated %", "2x-spread tires %", "trained on 2x %", "half A → B %", *[f"excess {t} %" for t in OTHERS], "excess %"]].mean().reset_index()
         print("\n## Mean over seeds\n")
         print(markdown(mean))
+    if args.constructions:
+        c = pd.concat(built, ignore_index=True)
+        print(f"\n## Trained across {args.constructions} constructions: best set per budget on the other tires\n")
+        print(markdown(c))
+        if len(args.seeds) > 1:
+            cols = ["validated %", *[f"excess {t} %" for t in OTHERS], "excess %"]
+            print("\n## Mean over seeds\n")
+            print(markdown(c.groupby(["training", "budget €"], sort=False)[cols].mean().reset_index()))
     return 0
 
 

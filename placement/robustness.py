@@ -74,7 +74,7 @@ Another tire of the same line (:func:`transfer`)
     on the narrower line; ``line-fit``: it loses more, it was fitting the training
     line's own tires.  A nominal study keeps ``mre_transfer ≤ mre_validation_hi``:
     each of its variants is one whole tire, which an estimator trained on it learns
-    about as well as the nominal one (README, "Training across the tire line").
+    nearly as well as the nominal one (README, "Training across the tire line").
 
     With ``n_revolutions`` passages averaged into each curve (``data.tires``) the
     rate of :func:`update_hz` is divided by ``n_revolutions``.
