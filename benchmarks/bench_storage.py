@@ -18,6 +18,10 @@ its ratio to the in-memory run, and where the time goes:
 
 Every kind runs the same seed, so the same trials: the counts printed must
 agree.  The machine may be shared: run it twice and read the lower figures.
+
+With the journal kind it then times, alternately in this process, the start-up check of
+the written journal (``placement.storage.check_storage``'s replay) against optuna's own
+load of it (``optuna.load_study`` and its trials), and prints their ratio.
 """
 
 from __future__ import annotations
@@ -56,6 +60,28 @@ def run(study: Path, out: Path, storage: str, n_trials: int | None) -> dict[str,
     }
 
 
+def check_against_load(journal: Path, study: Path, repeats: int = 5) -> str:
+    """The start-up check's replay of ``journal`` against optuna's load of it, best of ``repeats`` each."""
+    import optuna
+    from optuna.storages.journal import JournalFileBackend
+
+    from placement.config import load_config
+    from placement.storage import check_storage, resolve
+
+    spec = resolve(str(journal), results_dir=journal.parent)
+    name = load_config(study).name
+    check, load = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        check_storage(spec)
+        check.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        optuna.load_study(study_name=name, storage=optuna.storages.JournalStorage(JournalFileBackend(str(journal)))).get_trials(deepcopy=False)
+        load.append(time.perf_counter() - t0)
+    size = journal.stat().st_size / 1e6
+    return f"journal of {size:.1f} MB: start-up check {min(check):.2f} s, optuna's load {min(load):.2f} s, check / load {min(check) / min(load):.2f}"
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--study", type=Path, default=ROOT / "studies" / "default.yaml")
@@ -77,6 +103,9 @@ def main() -> int:
             t0 = time.perf_counter()
             rows[kind] = run(args.study, out, storage, args.trials)
             rows[kind]["wall_s"] = time.perf_counter() - t0
+        journal = Path(tmp) / "journal" / "study.journal"
+        if journal.is_file():
+            print(check_against_load(journal, args.study))
     mem = rows.get("memory")
     print(f"{'storage':<9}{'trials':>7}{'evals':>7}{'search s':>10}{'÷ memory':>10}{'evaluation s':>14}{'engine+sampler s':>18}{'storage s':>11}")
     for kind, r in rows.items():

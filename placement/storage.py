@@ -832,6 +832,7 @@ def _journal_state(path: Path) -> str | None:
     if not lines and data:
         if not data.startswith(b'{"op_code"'):
             return "is not an optuna journal file (no complete record)"
+    records = []
     for n, line in enumerate(lines, start=1):
         try:
             record = json.loads(line)
@@ -843,22 +844,23 @@ def _journal_state(path: Path) -> str | None:
             return f"is not an optuna journal file (line {n} is nested too deeply)"
         if not isinstance(record, dict) or not isinstance(record.get("op_code"), int) or isinstance(record.get("op_code"), bool):
             return f"is not an optuna journal file (line {n} is not a journal record)"
+        records.append(record)
     if not lines:
         return None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            optuna.storages.JournalStorage(_ReadOnlyJournal(lines))
+            optuna.storages.JournalStorage(_ReadOnlyJournal(records))
     except Exception as exc:  # noqa: BLE001 - any failure of the replay is a file optuna cannot read
         return f"holds records optuna cannot replay ({exc.__class__.__name__})"
     return None
 
 
 class _ReadOnlyJournal(BaseJournalBackend):
-    """The parsed lines of a journal file, served to optuna's replay (writes nothing)."""
+    """The records of a journal file, parsed once, served to optuna's replay (writes nothing)."""
 
-    def __init__(self, lines: list[bytes]) -> None:
-        self._logs = [json.loads(line) for line in lines]
+    def __init__(self, records: list[dict[str, Any]]) -> None:
+        self._logs = records
 
     def read_logs(self, log_number_from: int) -> Iterable[dict[str, Any]]:
         return list(self._logs[log_number_from:])
