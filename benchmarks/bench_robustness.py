@@ -1,6 +1,6 @@
 """The default study's front with and without the one-lost constraint, and its transfer errors.
 
-Runs ``studies/default.yaml`` (extended design, Fx/Fy/Fz, eight tire variants) twice
+Runs ``--study`` (default ``studies/default.yaml``: extended design, Fx/Fy/Fz, eight tire variants) twice
 with ``--trials`` trials each (in-memory storage, no figures):
 
 1. as it is: the cost–error front, and per front set its update rate, validated
@@ -11,6 +11,7 @@ with ``--trials`` trials each (in-memory storage, no figures):
 Usage::
 
     PYTHONPATH=$PWD python benchmarks/bench_robustness.py --trials 150 --max-lost 10
+    PYTHONPATH=$PWD python benchmarks/bench_robustness.py --study studies/nominal.yaml --trials 120 --max-lost 5
 
 Prints two markdown tables (and the wall time of each run).
 """
@@ -44,8 +45,8 @@ COLUMNS = {
 }
 
 
-def _run(trials: int, out: Path, max_lost: float | None) -> tuple[pd.DataFrame, float]:
-    config = load_config(ROOT / "studies" / "default.yaml").with_overrides(n_trials=trials, storage="memory", out=str(out))
+def _run(study: Path, trials: int, out: Path, max_lost: float | None) -> tuple[pd.DataFrame, float]:
+    config = load_config(study).with_overrides(n_trials=trials, storage="memory", out=str(out))
     search = config.search.model_copy(update={"max_mre_one_lost": max_lost})
     report = config.report.model_copy(update={"figures": False, "signals": False})
     config = config.model_copy(update={"search": search, "report": report})
@@ -64,13 +65,14 @@ def _table(front: pd.DataFrame) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--study", type=Path, default=ROOT / "studies" / "default.yaml", help="the study file (default studies/default.yaml)")
     parser.add_argument("--trials", type=int, default=150, help="trials per run (default 150)")
     parser.add_argument("--max-lost", type=float, default=10.0, help="search.max_mre_one_lost of the second run, %% (default 10)")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         for label, limit in (("without a one-lost constraint", None), (f"with search.max_mre_one_lost: {args.max_lost:g}", args.max_lost)):
-            front, seconds = _run(args.trials, Path(tmp) / ("c" if limit else "o"), limit)
-            print(f"\n### default study, {args.trials} trials, {label} ({seconds:.0f} s)\n")
+            front, seconds = _run(args.study, args.trials, Path(tmp) / ("c" if limit else "o"), limit)
+            print(f"\n### {args.study.name}, {args.trials} trials, {label} ({seconds:.0f} s)\n")
             print(_table(front))
     return 0
 

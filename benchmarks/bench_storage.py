@@ -21,7 +21,10 @@ agree.  The machine may be shared: run it twice and read the lower figures.
 
 With the journal kind it then times, alternately in this process, the start-up check of
 the written journal (``placement.storage.check_storage``'s replay) against optuna's own
-load of it (``optuna.load_study`` and its trials), and prints their ratio.
+load of it (``optuna.load_study`` and its trials), and prints their ratio; with
+``--against CHECKOUT`` (e.g. a ``git worktree add /tmp/old <commit>``) also the check of
+this checkout against that one's on the same journal, in alternating processes (best of
+five calls each), and the median ratio of ``--pairs`` pairs.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import os
 import sys
 import tempfile
 import time
@@ -82,14 +86,48 @@ def check_against_load(journal: Path, study: Path, repeats: int = 5) -> str:
     return f"journal of {size:.1f} MB: start-up check {min(check):.2f} s, optuna's load {min(load):.2f} s, check / load {min(check) / min(load):.2f}"
 
 
+_CHECK_SNIPPET = """
+import sys, time
+from pathlib import Path
+from placement.storage import check_storage, resolve
+journal = Path(sys.argv[1])
+spec = resolve(str(journal), results_dir=journal.parent)
+check_storage(spec)
+best = float("inf")
+for _ in range(5):
+    t0 = time.perf_counter()
+    check_storage(spec)
+    best = min(best, time.perf_counter() - t0)
+print(best)
+"""
+
+
+def check_pairs(journal: Path, against: Path, pairs: int) -> str:
+    """This checkout's start-up check of ``journal`` against ``against``'s, in alternating processes."""
+    import statistics
+    import subprocess
+
+    def seconds(checkout: Path) -> float:
+        env = {**os.environ, "PYTHONPATH": str(checkout)}
+        out = subprocess.run([sys.executable, "-c", _CHECK_SNIPPET, str(journal)], cwd=journal.parent, env=env, capture_output=True, text=True, check=True)
+        return float(out.stdout.strip())
+
+    ratios = []
+    for _ in range(pairs):
+        a, b = seconds(ROOT), seconds(against)
+        ratios.append(a / b)
+    return f"start-up check, this checkout / {against}: median {statistics.median(ratios):.3f} over {pairs} pairs (min {min(ratios):.3f}, max {max(ratios):.3f})"
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--study", type=Path, default=ROOT / "studies" / "default.yaml")
     ap.add_argument("--trials", type=int, default=None, help="override search.n_trials")
     ap.add_argument("--kinds", default="memory,journal,sqlite")
+    ap.add_argument("--against", type=Path, default=None, help="another checkout whose start-up check to time against (journal kind)")
+    ap.add_argument("--pairs", type=int, default=5, help="alternating pairs for --against (default 5)")
     args = ap.parse_args()
     warnings.simplefilter("ignore")
-    import os
 
     import optuna
 
@@ -106,6 +144,8 @@ def main() -> int:
         journal = Path(tmp) / "journal" / "study.journal"
         if journal.is_file():
             print(check_against_load(journal, args.study))
+            if args.against is not None:
+                print(check_pairs(journal, args.against, args.pairs))
     mem = rows.get("memory")
     print(f"{'storage':<9}{'trials':>7}{'evals':>7}{'search s':>10}{'÷ memory':>10}{'evaluation s':>14}{'engine+sampler s':>18}{'storage s':>11}")
     for kind, r in rows.items():

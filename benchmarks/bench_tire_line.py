@@ -26,7 +26,8 @@ Runs ``studies/default.yaml`` (in-memory storage, no figures) in one process, pe
    roll, a slower belt tail, a flatter crown), 72 pitches, a class B–C road.  A search
    on each tire gives its best set per budget; each study's best set per budget is
    trained and validated on that tire and its excess error over the tire's own best is
-   reported (%), and their mean; 3, a wider tread (wider belt and footprint, another
+   reported (%), and their mean, with each tire's own best sets validated on the
+   embedded line; 3, a wider tread (wider belt and footprint, another
    footprint-width law, a shorter belt-tail wave), 60 pitches, a class A–B road;
 5. with ``--constructions K``, an experiment: the training design spread over ``K``
    constructions of the embedded model (each condition on one of them, each across
@@ -313,7 +314,21 @@ def one_seed(seed: int, trials: int | None, n_variants: int, tmp: Path, n_constr
                 row[f"excess {tag} %"] = 100.0 * (on_other / float(best_o[b]["mre_validation"]) - 1.0) if b in best_o else np.nan
             row["excess %"] = float(np.mean([row[f"excess {t} %"] for t in others]))
             construction_rows.append(row)
-    return {"studies": pd.DataFrame(rows), "budgets": pd.DataFrame(budget_rows), "constructions": pd.DataFrame(construction_rows)}
+    # Each other tire's own best set per budget, and what the embedded line makes of it.
+    line_eval = studies["line"][1]
+    own_rows = [
+        {
+            "seed": seed,
+            "tire": tag,
+            "budget €": f"≤{b:g}",
+            "its best set": f"{r['description']} ({r['cost']:g} €)",
+            "validated there %": float(r["mre_validation"]),
+            "validated on the line %": float(line_eval.evaluate(rb.set_from_key(r["config_key"])).metrics["mre_validation"]),
+        }
+        for tag, (_, best_o) in others.items()
+        for b, r in best_o.items()
+    ]
+    return {"studies": pd.DataFrame(rows), "budgets": pd.DataFrame(budget_rows), "constructions": pd.DataFrame(construction_rows), "own": pd.DataFrame(own_rows)}
 
 
 def markdown(frame: pd.DataFrame) -> str:
@@ -330,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--variants", type=int, default=8, help="draws of held-out tires per check")
     parser.add_argument("--constructions", type=int, default=0, help="also train across this many constructions (an experiment; 0: off)")
     args = parser.parse_args(argv)
-    studies, budgets, built = [], [], []
+    studies, budgets, built, own = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in args.seeds:
             t0 = time.perf_counter()
@@ -338,6 +353,7 @@ def main(argv: list[str] | None = None) -> int:
             studies.append(out["studies"])
             budgets.append(out["budgets"])
             built.append(out["constructions"])
+            own.append(out["own"])
             print(f"seed {seed}: {time.perf_counter() - t0:.0f} s", flush=True)
     print("\n## Fronts\n")
     print(markdown(pd.concat(studies, ignore_index=True)))
@@ -348,6 +364,8 @@ def main(argv: list[str] | None = None) -> int:
         mean = b.groupby(["training", "budget €"], sort=False)[["validated %", "2x-spread tires %", "trained on 2x %", "half A → B %", *[f"excess {t} %" for t in OTHERS], "excess %"]].mean().reset_index()
         print("\n## Mean over seeds\n")
         print(markdown(mean))
+    print("\n## Each other tire's own best set per budget, validated there and on the embedded line\n")
+    print(markdown(pd.concat(own, ignore_index=True)))
     if args.constructions:
         c = pd.concat(built, ignore_index=True)
         print(f"\n## Trained across {args.constructions} constructions: best set per budget on the other tires\n")

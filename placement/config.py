@@ -233,13 +233,17 @@ class DataConfig(_Model):
     # Forward reference: the tolerance schema is defined with the robustness section below.
     tires: "TiresSpec | None" = None
 
+    def default_tires(self) -> "TiresConfig | str":
+        """What a study file without ``data.tires`` gets: the default line for ``source: model``,
+        the nominal tire for ``source: dataset`` (the data is what it is)."""
+        return "nominal" if self.source == "dataset" else TiresConfig()
+
     def tire_line(self) -> "tuple[TireLine, Disturbances] | None":
         """The line and disturbances every training condition is simulated with; None for the one nominal tire.
 
-        A study file without ``data.tires`` gets the default line for ``source: model``
-        and the nominal tire for ``source: dataset`` (the data is what it is).
+        Without ``data.tires``: :meth:`default_tires`.
         """
-        tires = self.tires if self.tires is not None else ("nominal" if self.source == "dataset" else TiresConfig())
+        tires = self.tires if self.tires is not None else self.default_tires()
         return None if tires == "nominal" else tires.build()
 
     @property

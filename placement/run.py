@@ -41,7 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="placement",
         description="Search sensor placements for an intelligent tire: cost against force-estimation error.",
-        epilog="Study-file keys: docs/study-file.md.  Ready studies: studies/paper.yaml, studies/default.yaml.",
+        epilog="Study-file keys: docs/study-file.md.  Ready studies: studies/paper.yaml, studies/default.yaml, studies/nominal.yaml, studies/power.yaml.",
     )
     p.add_argument("study", help="the study file (YAML)")
     p.add_argument("--n-trials", type=int, default=None, metavar="N", help="total trials of the study (overrides search.n_trials)")

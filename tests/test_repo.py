@@ -29,3 +29,25 @@ def test_ci_runs_the_readme_test_command_verbatim() -> None:
 def test_results_folder_holds_only_its_readme_and_gitignore() -> None:
     ignore = (ROOT / "results" / ".gitignore").read_text().split()
     assert ignore == ["*", "!README.md", "!.gitignore"]
+
+
+def test_the_variant_studies_differ_from_the_default_study_only_where_they_say() -> None:
+    """studies/nominal.yaml and studies/power.yaml are default.yaml with a few keys changed: the README compares them."""
+    from placement.config import load_config
+
+    def flat(path: Path) -> dict:
+        config = load_config(path)
+        dump = config.model_dump(exclude={"name": True, "description": True, "data": {"tires"}})
+        dump["tire_line"] = config.data.tire_line()  # the tires as resolved: written out or by default
+        return dump
+
+    default = flat(ROOT / "studies" / "default.yaml")
+    changed = {
+        "nominal.yaml": {("tire_line",)},
+        "power.yaml": {("space", "sample_rates"), ("search", "max_power_uW")},
+    }
+    for name, expected in changed.items():
+        other = flat(ROOT / "studies" / name)
+        found = {(k,) for k in default if not isinstance(default[k], dict) and default[k] != other[k]}
+        found |= {(k, j) for k in default if isinstance(default[k], dict) for j in default[k] if default[k][j] != other[k][j]}
+        assert found == expected, name

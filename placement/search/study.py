@@ -23,7 +23,7 @@ from optuna.trial import FrozenTrial
 
 from .. import optuna_compat as compat
 from ..columns import ATTR_ENQUEUED
-from ..config import StudyConfig, TiresConfig
+from ..config import StudyConfig
 from ..errors import ConfigError
 from ..seeds import worker_seed
 from ..sensors import Placement, SensorCatalog, SensorSet
@@ -69,15 +69,16 @@ def config_fingerprint(config: StudyConfig, space: SearchSpace) -> str:
         del relevant["evaluation"]["validation"]
     if relevant["sensitivity"].get("tire", 0) is None:
         del relevant["sensitivity"]["tire"]
-    # A study file without data.tires and one writing its source's default out are the same
-    # tires, so they get one fingerprint.  Each takes the form its usual study files were
-    # stored with: a model study the default line written out (studies/default.yaml), a
-    # dataset study no key.
+    # A study file without data.tires and one writing its default out are the same tires, so
+    # they get one fingerprint.  Each takes the form its usual study files were stored with: a
+    # model study the default line written out (studies/default.yaml), a dataset study no key.
+    default = config.data.default_tires()
+    written = default if isinstance(default, str) else default.model_dump()
     if config.data.source == "dataset":
-        if relevant["data"].get("tires") == "nominal":
+        if relevant["data"].get("tires") == written:
             relevant["data"]["tires"] = None
     elif relevant["data"].get("tires") is None:
-        relevant["data"]["tires"] = TiresConfig().model_dump()
+        relevant["data"]["tires"] = written
     text = json.dumps({"config": relevant, "space": space.signature()}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
